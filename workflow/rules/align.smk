@@ -1,6 +1,11 @@
 # Removal of rigid head motion by the head reference markers.
 
 
+localrules:
+    plot_alignment_residual,
+    plot_marker_layout,
+
+
 rule align_heads:
     input:
         frames="results/clean/frames.npz",
@@ -20,6 +25,10 @@ rule align_heads:
         "results/benchmarks/align_heads.tsv"
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     params:
         alignment=config["alignment"],
     script:
@@ -41,6 +50,10 @@ rule plot_alignment_residual:
         "results/logs/plot_alignment_residual.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         threshold_mm=config["alignment"].get("residual_threshold_mm", 0.5),
     script:
@@ -62,6 +75,10 @@ rule plot_marker_layout:
         "results/logs/plot_marker_layout.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         reference_markers=config["alignment"]["reference_markers"],
     script:

@@ -1,6 +1,10 @@
 # Gap filling and the choice of markers and utterances.
 
 
+localrules:
+    plot_availability,
+
+
 rule clean_recordings:
     input:
         recordings=recording_files(),
@@ -25,6 +29,10 @@ rule clean_recordings:
         "results/benchmarks/clean_recordings.tsv"
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
     params:
         reading=reading_options(),
         cleaning=cleaning_options(),
@@ -48,5 +56,9 @@ rule plot_availability:
         "results/logs/plot_availability.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     script:
         "../scripts/plot_availability.py"

@@ -16,6 +16,10 @@ rule simulate_corpus:
         "results/benchmarks/simulate_corpus.tsv"
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     params:
         simulation=config.get("simulation", {}),
     script:

@@ -1,6 +1,10 @@
 # Measures of every model, the paper's claims, and the ground truth of a simulation.
 
 
+localrules:
+    check_claims,
+
+
 rule evaluate_models:
     input:
         frames="results/aligned/frames.npz",
@@ -18,6 +22,10 @@ rule evaluate_models:
         "results/benchmarks/evaluate_models.tsv"
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     params:
         models=MODELS,
     script:
@@ -38,6 +46,10 @@ rule estimate_noise_floor:
         "results/logs/estimate_noise_floor.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     script:
         "../scripts/estimate_noise_floor.py"
 
@@ -60,6 +72,9 @@ rule validate_models:
     conda:
         "../envs/gnome.yaml"
     threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=60,
     params:
         models=study_model_settings(),
         n_components=config["n_components"],
@@ -87,6 +102,10 @@ rule check_claims:
         "results/logs/check_claims.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
     params:
         components=config["claims"]["components"],
         tolerance=config["claims"].get("variance_tolerance", 0.02),
@@ -111,6 +130,10 @@ rule compare_ground_truth:
         "results/logs/compare_ground_truth.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     params:
         models=MODELS,
     script:

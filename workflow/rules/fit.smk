@@ -13,6 +13,10 @@ rule fit_model:
         "results/benchmarks/fit_model/{model}.tsv"
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=15,
     params:
         degree=model_degree,
         guide_set_name=model_guide_set_name,

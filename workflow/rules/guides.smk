@@ -18,6 +18,10 @@ rule order_guides:
         "results/logs/order_guides.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=15,
     params:
         candidates=config.get("guide_candidates", {}),
         n_components=config["n_components"],
@@ -41,6 +45,10 @@ rule suggest_guides:
         "results/logs/suggest_guides.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     params:
         n_groups=config["n_components"],
         exclude=config["alignment"].get("reference_markers", []),

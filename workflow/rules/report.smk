@@ -1,6 +1,15 @@
 # Figures of the study, and the HTML report that gathers them.
 
 
+localrules:
+    plot_extremes,
+    plot_variance_explained,
+    plot_component_variance,
+    plot_relative_variance,
+    plot_marker_error,
+    plot_marker_error_map,
+
+
 report: "../report/workflow.rst"
 
 
@@ -20,6 +29,10 @@ rule plot_extremes:
         "results/logs/plot_extremes/{model}.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         components=config["figures"].get("extreme_components", 5),
     script:
@@ -41,6 +54,10 @@ rule plot_variance_explained:
         "results/logs/plot_variance_explained.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     script:
         "../scripts/plot_variance_explained.py"
 
@@ -60,6 +77,10 @@ rule plot_component_variance:
         "results/logs/plot_component_variance.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         components=fig5_components(),
     script:
@@ -81,6 +102,10 @@ rule plot_relative_variance:
         "results/logs/plot_relative_variance.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     script:
         "../scripts/plot_relative_variance.py"
 
@@ -101,6 +126,10 @@ rule plot_marker_error:
         "results/logs/plot_marker_error.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     script:
         "../scripts/plot_marker_error.py"
 
@@ -123,5 +152,9 @@ rule plot_marker_error_map:
         "results/logs/plot_marker_error_map/{model}.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     script:
         "../scripts/plot_marker_error_map.py"

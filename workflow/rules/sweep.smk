@@ -2,6 +2,12 @@
 # combination is its own job, so adding a guide set runs only the jobs for it.
 
 
+localrules:
+    summarize_sweep,
+    plot_sweep,
+    sweep,
+
+
 rule align_heads_sweep:
     input:
         frames="results/clean/frames.npz",
@@ -15,6 +21,10 @@ rule align_heads_sweep:
         "results/logs/align_heads_sweep/{alignment}.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     params:
         alignment=sweep_alignment,
     script:
@@ -34,6 +44,10 @@ rule evaluate_sweep_model:
         "results/benchmarks/evaluate_sweep_model/{alignment}/{guide_set}/degree{degree}.tsv"
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=15,
     params:
         guide_set=sweep_guide_set,
         n_components=config["n_components"],
@@ -57,6 +71,10 @@ rule summarize_sweep:
         "results/logs/summarize_sweep.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
     params:
         combinations=sweep_combinations(),
     script:
@@ -78,6 +96,10 @@ rule plot_sweep:
         "results/logs/plot_sweep/{by}.log",
     conda:
         "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         fixed=sweep_fixed,
     script:
