@@ -20,6 +20,9 @@ include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/guides.smk"
 include: "workflow/rules/sweep.smk"
+include: "workflow/rules/animate.smk"
+include: "workflow/rules/audit.smk"
+include: "workflow/rules/explore.smk"
 
 
 rule all:

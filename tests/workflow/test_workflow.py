@@ -126,6 +126,57 @@ def test_claims_ground_truth_and_figures_are_made(run):
     assert "fig4_variance_explained.png" in report
 
 
+COMPONENTS = {
+    "guided": ["1-jaw-open-close", "2-lip-spread-round", "3-jaw-retract-advance", "4-tongue-root-lift-drop",
+               "5-lip-open-close", "6-jaw-shift-left-right"],
+    "plain": [f"{k}-c{k}" for k in range(1, 7)],
+}
+
+
+def test_animations_and_their_exports_show_each_component_from_its_minimum_to_its_maximum(run):
+    from PIL import Image
+
+    from gnome import Model
+    from gnome.io import read_recording
+
+    for name in MODELS:
+        model = Model.load(run / f"results/models/{name}.json")
+        for k, component in enumerate(COMPONENTS[name.split("-")[0]]):
+            stem = run / f"results/animations/{name}/{component}"
+            with Image.open(stem.with_suffix(".gif")) as gif:
+                assert gif.n_frames == 24 and stem.with_suffix(".gif").stat().st_size < 500_000
+            scores = np.zeros((2, 6))
+            scores[:, k] = [model.score_min_[k], model.score_max_[k]]
+            low, high = model.inverse_transform(scores).reshape(2, -1, 3)
+            for suffix in (".c3d", ".trc"):
+                sweep = read_recording(stem.with_suffix(suffix))
+                assert sweep.markers == model.markers_ and sweep.n_frames == 24
+                # Frame 0 at the minimum score, frame 12 at the maximum (C3D stores float32).
+                np.testing.assert_allclose(sweep.coords[[0, 12]], [low, high], rtol=0, atol=2e-4, err_msg=str(stem))
+
+
+def test_the_audit_notebook_ran_and_traces_the_inputs(run):
+    import hashlib
+
+    import nbformat
+
+    notebook = nbformat.read(run / "results/audit/audit.ipynb", as_version=4)
+    code = [cell for cell in notebook.cells if cell.cell_type == "code"]
+    assert len(code) > 10 and all(cell.execution_count for cell in code)
+    assert not [output for cell in code for output in cell.outputs if output.output_type == "error"]
+    text = nbformat.writes(notebook)
+    html = (run / "results/audit/audit.html").read_text()
+    recording = run / "results/corpus/recordings/a-d-a.c3d"
+    checksum = hashlib.sha256(recording.read_bytes()).hexdigest()
+    for page in (text, html):
+        assert "results/corpus/recordings/a-d-a.c3d" in page and checksum in page
+        assert "From `results/evaluation/metrics.csv`" in page or "results/evaluation/metrics.csv</code>" in page
+        assert "jaw_open" in page  # the ground truth section
+    assert str(run) not in text and "<script src=" not in html
+    inputs = pd.read_csv(run / "results/audit/inputs.csv").set_index("file")
+    assert inputs.loc["results/corpus/recordings/a-d-a.c3d", "sha256"] == checksum
+
+
 def test_a_second_run_has_nothing_to_do(run):
     again = snakemake(run, "--dry-run")
     assert again.returncode == 0, again.stderr[-3000:]
@@ -151,9 +202,15 @@ def test_reruns_give_the_same_bytes(run, tmp_path):
         "results/figures/fig4_variance_explained.svg",
         "results/figures/fig3_extremes/guided-cubic.svg",
         "results/guides/order.csv",
+        "results/explorer/guided-cubic.html",
+        "results/animations/guided-cubic/1-jaw-open-close.gif",
+        "results/animations/guided-cubic/1-jaw-open-close.c3d",
+        "results/animations/guided-cubic/1-jaw-open-close.trc",
+        "results/audit/audit.ipynb",
+        "results/audit/audit.html",
     }
     assert expected <= compared
-    assert sum(name.endswith(".c3d") for name in compared) == 10
+    assert sum(name.startswith("results/corpus/recordings/") and name.endswith(".c3d") for name in compared) == 10
 
 
 def test_lint_and_format_are_clean():
@@ -166,6 +223,28 @@ def test_lint_and_format_are_clean():
     files = [str(REPO / "Snakefile"), *map(str, sorted((REPO / "workflow/rules").glob("*.smk")))]
     formatted = subprocess.run([snakefmt, "--check", *files], capture_output=True, text=True)
     assert formatted.returncode == 0, formatted.stdout + formatted.stderr
+
+
+def test_an_explorer_page_per_model_embeds_its_model_and_the_encoded_utterances(run):
+    from gnome import Model
+
+    frames = np.load(run / "results/aligned/frames.npz", allow_pickle=False)
+    kept = list(dict.fromkeys(frames["utterance"].tolist()))
+    for name in MODELS:
+        page = (run / f"results/explorer/{name}.html").read_text(encoding="utf-8")
+        scripts = dict(re.findall(r'<script type="application/json" id="gnome-(\w+)">(.*?)</script>', page, re.S))
+        model_file = run / f"results/models/{name}.json"
+        assert json.loads(scripts["model"]) == json.loads(model_file.read_text())
+        trajectories = json.loads(scripts["trajectories"])
+        assert [t["name"] for t in trajectories] == kept
+        model = Model.load(model_file)
+        for t in trajectories:
+            rows = np.flatnonzero(frames["utterance"] == t["name"])
+            assert t["frame"] == frames["frame"][rows].tolist()
+            np.testing.assert_array_equal(t["scores"], model.transform(frames["coords"][rows].reshape(rows.size, -1)))
+        assert "http://" not in page and "https://" not in page  # nothing to fetch
+    report = (run / "results/report.html").read_text(errors="replace")
+    assert "results/explorer/guided-cubic.html" in report
 
 
 def own_session(directory, guide_markers=None):
@@ -187,19 +266,30 @@ def own_session(directory, guide_markers=None):
 
 def test_own_recordings_run_without_ground_truth(tmp_path):
     directory = own_session(tmp_path / "own")
+    # The animations' mesh from config, by marker names.
+    own = yaml.safe_load((directory / "reduced.yaml").read_text())
+    own["figures"] = {"mesh_triangles": [["ULC", "LMC", "LLC"], ["ULC", "RMC", "LLC"]]}
+    (directory / "reduced.yaml").write_text(yaml.safe_dump(own))
     done = snakemake(directory)
     assert done.returncode == 0, done.stderr[-5000:]
     metrics = pd.read_csv(directory / "results/evaluation/metrics.csv")
     assert len(metrics) == 24
     assert not (directory / "results/evaluation/ground_truth.csv").exists()
     assert not (directory / "results/corpus").exists()
+    audit = (directory / "results/audit/audit.ipynb").read_text()
+    assert "There is no ground truth for these recordings" in audit and "c3d/a-d-a.c3d" in audit
+    log = (directory / "results/logs/animate_component/guided-cubic/1-jaw-open-close.log").read_text()
+    assert "24 frames" in log and "2 triangles" in log
 
 
 def test_a_guide_marker_missing_from_the_data_stops_the_run_and_names_it(tmp_path):
     directory = own_session(tmp_path / "bad", guide_markers=["CHN", "CHIN2"])
     done = snakemake(directory)
     assert done.returncode != 0
-    assert "guide set 'paper', component 'jaw open/close': marker 'CHIN2' is not in the data" in done.stderr + done.stdout
+    # Snakemake prints the failed job's log, and keeps it in the run's log file; when several
+    # jobs are running as it stops, its own output may end before the log is printed.
+    run_logs = "".join(path.read_text() for path in (directory / ".snakemake/log").glob("*.snakemake.log"))
+    assert "guide set 'paper', component 'jaw open/close': marker 'CHIN2' is not in the data" in done.stderr + run_logs
     assert not list((directory / "results/models").glob("guided-*.json"))
     # What did not depend on the guide set was finished and kept.
     assert (directory / "results/aligned/frames.npz").exists()

@@ -13,6 +13,13 @@ dependencies:
   - ezc3d >=1.5,<2
   - pyyaml >=6,<7
   - snakemake-minimal >=9,<10
+  - pillow >=10,<14
+  - nbformat >=5.10,<6
+  - nbconvert-core >=7.16,<8
+  - nbclient >=0.10,<1
+  - ipykernel >=6.29,<8
+  - jupyter_core >=5.7,<6
+  - jinja2 >=3.1,<4
   - pip
   - pip:
       - -e ../..

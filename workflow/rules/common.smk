@@ -6,6 +6,7 @@ from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 
+from gnome.animate import component_slug
 from gnome.synth import CONSONANTS, VOWELS, utterance_ids
 
 
@@ -140,6 +141,9 @@ def final_outputs():
     if len(config.get("guide_candidates", {})) >= config["n_components"]:
         outputs.append("results/guides/order.csv")
     outputs.append("results/guides/suggested.csv")
+    outputs += animation_files()
+    outputs += audit_files()
+    outputs += expand("results/explorer/{model}.html", model=MODELS)
     return outputs
 
 
@@ -290,3 +294,61 @@ def validation_settings():
         "bootstrap": 200,
         **config.get("validation", {}),
     }
+
+
+# ------------------------------------------------------------ animations and the audit
+def component_names(model):
+    """The component names a model will have: its guide set's, or c1, c2, ... for a plain model."""
+    guides = guide_set(model)
+    if guides is None:
+        return [f"c{k + 1}" for k in range(config["n_components"])]
+    return [component["name"] for component in guides[: config["n_components"]]]
+
+
+def animation_files():
+    """GIF, C3D and TRC of every component of every model."""
+    return [
+        f"results/animations/{model}/{component_slug(k, name)}.{extension}"
+        for model in MODELS
+        for k, name in enumerate(component_names(model))
+        for extension in ("gif", "c3d", "trc")
+    ]
+
+
+def config_files():
+    """The configuration files of this run, relative to the working directory where inside it."""
+    here = Path.cwd().resolve()
+    files = []
+    for path in workflow.configfiles:
+        path = Path(path).resolve()
+        files.append(
+            str(path.relative_to(here)) if path.is_relative_to(here) else str(path)
+        )
+    return list(dict.fromkeys(files))
+
+
+def audit_inputs(wildcards):
+    """What the audit notebook reads: the recordings, the configuration, each stage's tables."""
+    inputs = {
+        "recordings": recording_files(),
+        "configfiles": config_files(),
+        "selection": "results/clean/selection.csv",
+        "availability": "results/clean/availability.csv",
+        "filled": "results/clean/filled.csv",
+        "spikes": "results/clean/spikes.csv",
+        "residual": "results/aligned/residual.csv",
+        "flagged": "results/aligned/flagged.csv",
+        "frames": "results/aligned/frames.npz",
+        "metrics": "results/evaluation/metrics.csv",
+        "models": model_files(),
+    }
+    if set(STUDY_MODELS) <= set(MODELS):
+        inputs["claims"] = "results/evaluation/claims.csv"
+    if truth_file() is not None:
+        inputs["truth"] = truth_file()
+        inputs["ground_truth"] = "results/evaluation/ground_truth.csv"
+    return inputs
+
+
+def audit_files():
+    return ["results/audit/audit.ipynb", "results/audit/audit.html"]

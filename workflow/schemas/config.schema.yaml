@@ -311,3 +311,12 @@ properties:
         type: integer
         minimum: 1
         default: 5
+      mesh_triangles:
+        description: The mesh drawn over the markers in the component animations (results/animations/), as triangles of three marker names each, e.g. [[ULC, LMC, LLC]]; every name must be one of the model's markers. null triangulates the neutral face (frontal view; the plane of 2-D data).
+        type: [array, "null"]
+        items:
+          type: array
+          items: {type: string, minLength: 1}
+          minItems: 3
+          maxItems: 3
+        default: null

@@ -1,0 +1,377 @@
+"""The audit of a run: what went in, with which software, and what each stage made of it.
+
+The tables of the audit notebook (``workflow/notebooks/audit.py.ipynb``) are computed here, so
+the notebook stays a sequence of readable calls and every table is tested: checksums of files
+(:func:`file_checksums`), the versions of the software (:func:`package_versions`), the
+counts of cleaning (:func:`selection_counts`, :func:`marker_cleaning`), the head fit's residual
+(:func:`residual_summary`, :func:`worst_utterances`), the data the models were fitted on
+(:func:`frames_summary`), and the claims and the ground truth in short form.
+
+:func:`clean_notebook` and :func:`notebook_html` turn the executed notebook into the files a
+reviewer reads: the notebook without the parts that change from run to run (execution times,
+the job's own paths in Snakemake's preamble cell), and an HTML page that needs no network.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+from collections.abc import Iterable, Sequence
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+__all__ = [
+    "AUDITED_PACKAGES",
+    "PREAMBLE_NOTE",
+    "claims_summary",
+    "clean_notebook",
+    "file_checksums",
+    "frames_summary",
+    "ground_truth_summary",
+    "marker_cleaning",
+    "notebook_errors",
+    "notebook_html",
+    "package_versions",
+    "residual_summary",
+    "selection_counts",
+    "sha256_file",
+    "worst_utterances",
+]
+
+#: Distributions whose versions the audit lists, after Python itself.
+AUDITED_PACKAGES = (
+    "gnome-workflow",
+    "numpy",
+    "scipy",
+    "pandas",
+    "matplotlib",
+    "pillow",
+    "ezc3d",
+    "pyyaml",
+    "threadpoolctl",
+    "snakemake",
+    "nbformat",
+    "nbconvert",
+    "nbclient",
+    "ipykernel",
+    "jupyter-core",
+)
+
+#: What replaces the source of Snakemake's preamble cell in the cleaned notebook.
+PREAMBLE_NOTE = (
+    "# Snakemake's preamble cell: it defined `snakemake` (this job's input, output, params, config\n"
+    "# and log files) and changed to the folder the workflow ran in. Its code, which holds this\n"
+    "# machine's paths and temporary files, is left out so that reruns give the same notebook."
+)
+#: The tag Snakemake gives its preamble cell.
+PREAMBLE_TAG = "snakemake-job-properties"
+
+
+# --------------------------------------------------------------------------------------------
+# Files and software
+# --------------------------------------------------------------------------------------------
+
+
+def sha256_file(path: str | os.PathLike, *, chunk_bytes: int = 1 << 20) -> str:
+    """The SHA-256 checksum of a file's bytes, as 64 lower-case hexadecimal digits."""
+    digest = hashlib.sha256()
+    try:
+        with open(path, "rb") as stream:
+            while block := stream.read(chunk_bytes):
+                digest.update(block)
+    except FileNotFoundError:
+        raise ValueError(f"sha256_file: no such file: {path}") from None
+    return digest.hexdigest()
+
+
+def _shown_path(path: str | os.PathLike, root: Path | None) -> str:
+    """``path`` relative to ``root`` when it lies inside it, else as given; always with '/'."""
+    path = Path(path)
+    if root is not None:
+        try:
+            path = path.resolve().relative_to(root)
+        except ValueError:
+            pass
+    return path.as_posix()
+
+
+def file_checksums(paths: Iterable[str | os.PathLike], *, root: str | os.PathLike | None = None) -> pd.DataFrame:
+    """Size and SHA-256 checksum of each file, in the order given (repeats listed once).
+
+    Parameters
+    ----------
+    paths : iterable of path-like
+    root : path-like, optional
+        Files inside this folder are named relative to it (so the table does not depend on
+        where the project folder lies); others keep the path as given.
+
+    Returns
+    -------
+    DataFrame with columns ``file`` (str), ``bytes`` (int), ``sha256`` (str).
+    """
+    root = Path(root).resolve() if root is not None else None
+    rows = []
+    for path in dict.fromkeys(os.fspath(path) for path in paths):
+        if not Path(path).is_file():
+            raise ValueError(f"file_checksums: no such file: {path}")
+        rows.append({"file": _shown_path(path, root), "bytes": Path(path).stat().st_size, "sha256": sha256_file(path)})
+    return pd.DataFrame(rows, columns=["file", "bytes", "sha256"]).astype({"bytes": "int64"})
+
+
+def package_versions(packages: Sequence[str] = AUDITED_PACKAGES) -> pd.DataFrame:
+    """Python's version and implementation, then the installed version of each distribution.
+
+    Versions come from the installed distributions' metadata (:func:`importlib.metadata.version`);
+    a distribution that is not installed is listed as "not installed".
+
+    Returns
+    -------
+    DataFrame with columns ``package`` and ``version`` (both str), Python first.
+    """
+    rows = [{"package": "python", "version": f"{platform.python_version()} ({platform.python_implementation()})"}]
+    for name in packages:
+        try:
+            version = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            version = "not installed"
+        rows.append({"package": str(name), "version": version})
+    return pd.DataFrame(rows, columns=["package", "version"])
+
+
+# --------------------------------------------------------------------------------------------
+# The stages
+# --------------------------------------------------------------------------------------------
+
+
+def _require(table: pd.DataFrame, columns: Sequence[str], name: str) -> None:
+    if not isinstance(table, pd.DataFrame):
+        raise TypeError(f"{name} must be a pandas DataFrame, got {type(table).__name__}")
+    missing = [column for column in columns if column not in table.columns]
+    if missing:
+        raise ValueError(f"{name} lacks the column(s) {missing} (columns are: {', '.join(map(str, table.columns))})")
+
+
+def _as_bool(values: pd.Series) -> pd.Series:
+    return values.map(lambda value: str(value).strip().lower() in ("true", "1"))
+
+
+def selection_counts(selection: pd.DataFrame) -> pd.DataFrame:
+    """How many markers and utterances cleaning kept and dropped (``clean/selection.csv``).
+
+    Returns
+    -------
+    DataFrame indexed by kind (``marker``, ``utterance``) with columns ``kept``, ``dropped``,
+    ``total``.
+    """
+    _require(selection, ["kind", "name", "kept"], "selection")
+    kept = _as_bool(selection["kept"])
+    counts = pd.DataFrame({"kind": selection["kind"].astype(str), "kept": kept})
+    table = counts.groupby("kind", sort=True)["kept"].agg(kept="sum", total="size")
+    table["dropped"] = table["total"] - table["kept"]
+    return table[["kept", "dropped", "total"]].astype("int64")
+
+
+def marker_cleaning(
+    availability: pd.DataFrame, filled: pd.DataFrame, spikes: pd.DataFrame, selection: pd.DataFrame
+) -> pd.DataFrame:
+    """Per marker: kept or not (and why), mean availability, filled samples, removed spikes.
+
+    Parameters
+    ----------
+    availability, filled, spikes : DataFrame
+        ``clean/availability.csv``, ``clean/filled.csv``, ``clean/spikes.csv``: a row per
+        utterance (column ``utterance``), a column per marker.
+    selection : DataFrame
+        ``clean/selection.csv`` (columns ``kind``, ``name``, ``kept``, ``reason``).
+
+    Returns
+    -------
+    DataFrame indexed by marker, in the column order of ``availability``, with columns ``kept``
+    (bool), ``reason`` (str, empty when kept), ``mean_availability`` (share of frames present
+    after gap filling, averaged over utterances), ``filled_samples`` and ``removed_spikes``
+    (summed over utterances).
+    """
+    for table, name in ((availability, "availability"), (filled, "filled"), (spikes, "spikes")):
+        _require(table, ["utterance"], name)
+    _require(selection, ["kind", "name", "kept"], "selection")
+    markers = [column for column in availability.columns if column != "utterance"]
+    for table, name in ((filled, "filled"), (spikes, "spikes")):
+        _require(table, markers, name)
+    rows = selection[selection["kind"].astype(str) == "marker"].set_index("name")
+    unknown = [marker for marker in markers if marker not in rows.index]
+    if unknown:
+        raise ValueError(f"selection names no marker(s) {unknown}")
+    reasons = rows["reason"] if "reason" in rows.columns else pd.Series("", index=rows.index)
+    return pd.DataFrame(
+        {
+            "kept": _as_bool(rows.loc[markers, "kept"]).to_numpy(),
+            "reason": reasons.loc[markers].fillna("").astype(str).to_numpy(),
+            "mean_availability": availability[markers].astype(float).mean().to_numpy(),
+            "filled_samples": filled[markers].astype("int64").sum().to_numpy(),
+            "removed_spikes": spikes[markers].astype("int64").sum().to_numpy(),
+        },
+        index=pd.Index(markers, name="marker"),
+    )
+
+
+def residual_summary(residual: pd.DataFrame, flagged: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The head fit's residual over all frames (``aligned/residual.csv``), and the flagged frames.
+
+    Parameters
+    ----------
+    residual : DataFrame with columns ``utterance``, ``frame``, ``rms_mm``
+    flagged : DataFrame with a bool column ``flagged`` (``aligned/flagged.csv``), optional
+
+    Returns
+    -------
+    DataFrame with columns ``statistic`` and ``value`` (objects: int counts, float mm): frames,
+    utterances, mean, median, 95th percentile and maximum of ``rms_mm`` (mm), and the number of
+    flagged frames.
+    """
+    _require(residual, ["utterance", "frame", "rms_mm"], "residual")
+    values = residual["rms_mm"].astype(float).to_numpy()
+    if values.size == 0:
+        raise ValueError("residual has no rows")
+    rows = [
+        ("frames", int(values.size)),
+        ("utterances", int(residual["utterance"].nunique())),
+        ("mean residual (mm)", float(np.mean(values))),
+        ("median residual (mm)", float(np.median(values))),
+        ("95th percentile (mm)", float(np.percentile(values, 95))),
+        ("maximum (mm)", float(np.max(values))),
+    ]
+    if flagged is not None:
+        _require(flagged, ["flagged"], "flagged")
+        rows.append(("flagged frames", int(_as_bool(flagged["flagged"]).sum())))
+    # Counts stay integers beside the distances in mm.
+    return pd.DataFrame(rows, columns=["statistic", "value"], dtype=object)
+
+
+def worst_utterances(residual: pd.DataFrame, n: int = 5) -> pd.DataFrame:
+    """The ``n`` utterances with the largest mean head-fit residual, worst first.
+
+    Returns
+    -------
+    DataFrame indexed by utterance with columns ``frames``, ``mean_mm``, ``max_mm``.
+    """
+    _require(residual, ["utterance", "rms_mm"], "residual")
+    table = residual.groupby("utterance", sort=True)["rms_mm"].agg(frames="size", mean_mm="mean", max_mm="max")
+    return table.sort_values(["mean_mm"], ascending=False, kind="stable").head(int(n))
+
+
+def frames_summary(frames: dict) -> pd.DataFrame:
+    """Size of a frames file (``gnome.files.load_frames``): frames, markers, utterances, dimensions.
+
+    Returns
+    -------
+    DataFrame with columns ``quantity`` and ``value`` (int).
+    """
+    coords = np.asarray(frames["coords"])
+    if coords.ndim != 3:
+        raise ValueError(f"frames: coords must have shape (n_frames, n_markers, n_dims), got {coords.shape}")
+    rows = [
+        ("frames", coords.shape[0]),
+        ("markers", coords.shape[1]),
+        ("dimensions per marker", coords.shape[2]),
+        ("utterances", len(np.unique(np.asarray(frames["utterance"]).astype(str)))),
+    ]
+    return pd.DataFrame(rows, columns=["quantity", "value"])
+
+
+def claims_summary(claims: pd.DataFrame) -> pd.DataFrame:
+    """The claims (``evaluation/claims.csv``) in short: statement, whether it holds in sample and
+    held out (when the table has it), and the numbers behind it."""
+    _require(claims, ["statement", "holds", "numbers"], "claims")
+    columns = ["statement", "holds"] + [c for c in ("heldout_holds", "share_holds") if c in claims.columns]
+    return claims[columns + ["numbers"]].reset_index(drop=True)
+
+
+def ground_truth_summary(ground_truth: pd.DataFrame) -> pd.DataFrame:
+    """Each component's closest true articulator (``evaluation/ground_truth.csv``, rows ``best``):
+    model, component, its name, the articulator and the correlation ``r``."""
+    _require(ground_truth, ["model", "component", "component_name", "articulator", "r", "best"], "ground_truth")
+    best = ground_truth[_as_bool(ground_truth["best"])]
+    return best[["model", "component", "component_name", "articulator", "r"]].reset_index(drop=True)
+
+
+# --------------------------------------------------------------------------------------------
+# The executed notebook
+# --------------------------------------------------------------------------------------------
+
+#: Notebook and cell metadata that record when or where the notebook was run.
+_VOLATILE_METADATA = ("execution", "papermill", "widgets", "collapsed", "scrolled")
+
+
+def clean_notebook(notebook):
+    """The executed notebook without what changes from run to run, as a new notebook.
+
+    Snakemake's preamble cell (tag ``snakemake-job-properties``) keeps its place and tag but its
+    source becomes :data:`PREAMBLE_NOTE` and its id ``snakemake-preamble``: its code holds the
+    job's absolute paths and temporary file names. Execution times (cell metadata
+    ``execution``) and papermill's records are removed. Every other cell, with its outputs and
+    execution count, stays as executed.
+
+    Parameters
+    ----------
+    notebook : nbformat.NotebookNode or dict
+        An nbformat 4 notebook, e.g. ``nbformat.read(path, as_version=4)``.
+
+    Returns
+    -------
+    nbformat.NotebookNode
+    """
+    import nbformat
+
+    notebook = nbformat.from_dict(nbformat.from_dict(notebook))  # a deep copy
+    if notebook.get("nbformat") != 4:
+        raise ValueError(f"clean_notebook: expected an nbformat 4 notebook, got version {notebook.get('nbformat')!r}")
+    for key in _VOLATILE_METADATA:
+        notebook.metadata.pop(key, None)
+    for cell in notebook.cells:
+        for key in _VOLATILE_METADATA:
+            cell.metadata.pop(key, None)
+        if PREAMBLE_TAG in cell.metadata.get("tags", []):
+            cell.source = PREAMBLE_NOTE
+            cell.id = "snakemake-preamble"
+            if cell.cell_type == "code":
+                cell.outputs = []
+    return notebook
+
+
+def notebook_errors(notebook) -> list[str]:
+    """The error outputs of a notebook's cells, as "cell N: Name: message" (empty if none)."""
+    errors = []
+    for number, cell in enumerate(notebook["cells"]):
+        for output in cell.get("outputs", []):
+            if output.get("output_type") == "error":
+                errors.append(f"cell {number}: {output.get('ename')}: {output.get('evalue')}")
+    return errors
+
+
+#: Jinja template of the HTML page: JupyterLab's look, without the scripts it would load from a
+#: CDN (require.js, MathJax, mermaid); the audit has no widgets, formulas or diagrams to need them.
+_OFFLINE_TEMPLATE = """{%- extends 'lab/index.html.j2' -%}
+{%- block html_head_js_requirejs -%}{%- endblock html_head_js_requirejs -%}
+{%- block html_head_js_mathjax -%}{%- endblock html_head_js_mathjax -%}
+{%- block html_head_js_mermaidjs -%}{%- endblock html_head_js_mermaidjs -%}
+"""
+
+
+def notebook_html(notebook, *, title: str = "audit") -> str:
+    """The notebook as one self-contained HTML page (nbconvert's JupyterLab look, inline CSS).
+
+    No script or style is loaded from the network; the page is the same for the same notebook.
+    """
+    import nbformat
+    from jinja2 import DictLoader
+    from nbconvert import HTMLExporter
+
+    notebook = nbformat.from_dict(notebook)
+    exporter = HTMLExporter(extra_loaders=[DictLoader({"gnome_audit.html.j2": _OFFLINE_TEMPLATE})],
+                            template_file="gnome_audit.html.j2")
+    body, _ = exporter.from_notebook_node(notebook, resources={"metadata": {"name": title}})
+    return body

@@ -1,0 +1,33 @@
+# The explorer: one self-contained HTML page per model that decodes it in the browser.
+from gnome.explorer import DEFAULT_MAX_FRAMES
+
+
+localrules:
+    build_explorer,
+
+
+rule build_explorer:
+    input:
+        model="results/models/{model}.json",
+        frames="results/aligned/frames.npz",
+        template=str(LIBRARY / "explorer_template.html"),
+        library=library("explorer", "plots", "files"),
+    output:
+        page=report(
+            "results/explorer/{model}.html",
+            caption="../report/explorer.rst",
+            category="Explorer",
+            subcategory="{model}",
+        ),
+    log:
+        "results/logs/build_explorer/{model}.log",
+    conda:
+        "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        max_frames=DEFAULT_MAX_FRAMES,
+    script:
+        "../scripts/build_explorer.py"

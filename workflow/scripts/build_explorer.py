@@ -1,0 +1,17 @@
+"""The explorer page of one model: decodes the model in the browser, plays encoded utterances.
+
+In: input.model (model file), input.frames (aligned frames file, the data the model was fitted
+on: their utterances are encoded for the play button), params.max_frames (at most this many
+frames of trajectories are embedded, whole utterances).
+Out: output.page (self-contained HTML, no network or server needed).
+"""
+
+from gnome.explorer import build_explorer
+from gnome.files import load_frames, log_to, write_text
+
+log = log_to(snakemake.log[0])
+page = build_explorer(
+    snakemake.input.model, load_frames(snakemake.input.frames), max_frames=snakemake.params.max_frames
+)
+write_text(page, snakemake.output.page)
+log.info("wrote %s (%d characters)", snakemake.output.page, len(page))
