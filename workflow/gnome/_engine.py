@@ -46,7 +46,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from scipy.sparse.linalg import LinearOperator, svds
 
 SOLVERS = ("auto", "covariance", "passes")
@@ -140,13 +139,8 @@ class Fitted:
 
 # ---------------------------------------------------------------------- small algebra
 def _top_eigenvector(matrix):
-    """Unit eigenvector of the largest eigenvalue of a symmetric matrix, largest entry positive.
-
-    Only that eigenpair is computed (LAPACK's MRRR driver), a third of the cost of
-    the full decomposition at 300 variables.
-    """
-    size = matrix.shape[0]
-    _, vectors = scipy.linalg.eigh(matrix, subset_by_index=[size - 1, size - 1], driver="evr")
+    """Unit eigenvector of the largest eigenvalue of a symmetric matrix, largest entry positive."""
+    _, vectors = np.linalg.eigh(matrix)
     return _fix_sign(vectors[:, -1])
 
 
