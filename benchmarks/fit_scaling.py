@@ -4,7 +4,8 @@ For each size it prints the median fit time (of --repeats runs) of plain-linear,
 guided-linear, plain-cubic and guided-cubic (6 components) as a ratio to
 ``sklearn.decomposition.PCA(n_components=6, svd_solver="covariance_eigh").fit(X)``
 timed in the same run, and the peak memory each fit allocates beyond X, as a
-multiple of X's size (numpy's allocations, traced by tracemalloc).
+multiple of X's size (numpy's allocations, traced by tracemalloc). It also times one
+read of X (``X @ v``), the least that a pass over the data can cost.
 
     python benchmarks/fit_scaling.py                 # every size of the study's table
     python benchmarks/fit_scaling.py --sizes 5743x81 50000x150 --repeats 3
@@ -99,6 +100,11 @@ def main():
                 lambda data: PCA(n_components=N_COMPONENTS, svd_solver="covariance_eigh").fit(data), X, repeats
             )
             print(f"{size:>13} {'sklearn PCA':>14} {reference:9.3f} {1.0:10.2f} {reference_memory:11.2f}")
+            # One read of X from memory (a matrix-vector product): a polynomial component costs
+            # at least one, as does the range of the linear scores.
+            vector = np.ones(n_vars, dtype=X.dtype)
+            one_pass, _ = measure(lambda data: data @ vector, X, repeats)
+            print(f"{size:>13} {'one pass (X@v)':>14} {one_pass:9.3f} {one_pass / reference:10.2f} {'-':>11}")
         guides = guides_for(n_vars)
         for name, degree, guided in [
             ("plain-linear", 1, False),

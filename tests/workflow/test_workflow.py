@@ -124,6 +124,9 @@ def test_claims_ground_truth_and_figures_are_made(run):
             assert path.stat().st_size > 1000, path
     report = (run / "results/report.html").read_text(errors="replace")
     assert "fig4_variance_explained.png" in report
+    # Grouped by stage, in the order the data flow (the sweeps only when they were run).
+    stages = ["1 Data", "2 Cleaning", "3 Head alignment", "4 Models", "5 Evaluation", "7 Explorer", "8 Audit"]
+    assert all(stage in report for stage in stages), [stage for stage in stages if stage not in report]
 
 
 COMPONENTS = {

@@ -17,7 +17,7 @@ rule align_heads:
         flagged=report(
             "results/aligned/flagged.csv",
             caption="../report/flagged.rst",
-            category="2 Head alignment",
+            category="3 Head alignment",
         ),
     log:
         "results/logs/align_heads.log",
@@ -43,7 +43,7 @@ rule plot_alignment_residual:
         png=report(
             figure("alignment_residual")["png"],
             caption="../report/alignment_residual.rst",
-            category="2 Head alignment",
+            category="3 Head alignment",
         ),
         svg=figure("alignment_residual")["svg"],
     log:
@@ -68,7 +68,7 @@ rule plot_marker_layout:
         png=report(
             figure("fig1_marker_layout")["png"],
             caption="../report/fig1_marker_layout.rst",
-            category="2 Head alignment",
+            category="3 Head alignment",
         ),
         svg=figure("fig1_marker_layout")["svg"],
     log:

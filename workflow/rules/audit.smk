@@ -55,7 +55,7 @@ rule render_audit:
         html=report(
             "results/audit/audit.html",
             caption="../report/audit.rst",
-            category="Audit",
+            category="8 Audit",
         ),
     log:
         "results/logs/render_audit.log",

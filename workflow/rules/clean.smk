@@ -14,14 +14,14 @@ rule clean_recordings:
         availability=report(
             "results/clean/availability.csv",
             caption="../report/availability_table.rst",
-            category="1 Cleaning",
+            category="1 Data",
         ),
         filled="results/clean/filled.csv",
         spikes="results/clean/spikes.csv",
         selection=report(
             "results/clean/selection.csv",
             caption="../report/selection.rst",
-            category="1 Cleaning",
+            category="2 Cleaning",
         ),
     log:
         "results/logs/clean_recordings.log",
@@ -49,7 +49,7 @@ rule plot_availability:
         png=report(
             figure("availability")["png"],
             caption="../report/availability.rst",
-            category="1 Cleaning",
+            category="1 Data",
         ),
         svg=figure("availability")["svg"],
     log:

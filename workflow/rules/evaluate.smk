@@ -14,7 +14,7 @@ rule evaluate_models:
         metrics=report(
             "results/evaluation/metrics.csv",
             caption="../report/metrics.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
     log:
         "results/logs/evaluate_models.log",
@@ -40,7 +40,7 @@ rule estimate_noise_floor:
         noise=report(
             "results/evaluation/noise_floor.csv",
             caption="../report/noise_floor.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
     log:
         "results/logs/estimate_noise_floor.log",
@@ -62,7 +62,7 @@ rule validate_models:
         heldout=report(
             "results/evaluation/heldout.csv",
             caption="../report/heldout.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
         bootstrap="results/evaluation/bootstrap.csv",
     log:
@@ -96,7 +96,7 @@ rule check_claims:
         claims=report(
             "results/evaluation/claims.csv",
             caption="../report/claims.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
     log:
         "results/logs/check_claims.log",
@@ -124,7 +124,7 @@ rule compare_ground_truth:
         ground_truth=report(
             "results/evaluation/ground_truth.csv",
             caption="../report/ground_truth.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
     log:
         "results/logs/compare_ground_truth.log",

@@ -16,7 +16,7 @@ rule build_explorer:
         page=report(
             "results/explorer/{model}.html",
             caption="../report/explorer.rst",
-            category="Explorer",
+            category="7 Explorer",
             subcategory="{model}",
         ),
     log:

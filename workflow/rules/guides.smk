@@ -10,7 +10,7 @@ rule order_guides:
         order=report(
             "results/guides/order.csv",
             caption="../report/guide_order.rst",
-            category="3 Models",
+            category="4 Models",
         ),
         shares="results/guides/order_shares.csv",
         guide_set="results/guides/ordered.yaml",
@@ -38,7 +38,7 @@ rule suggest_guides:
         table=report(
             "results/guides/suggested.csv",
             caption="../report/guide_suggestion.rst",
-            category="3 Models",
+            category="4 Models",
         ),
         guide_set="results/guides/suggested.yaml",
     log:

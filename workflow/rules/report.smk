@@ -21,7 +21,7 @@ rule plot_extremes:
         png=report(
             "results/figures/fig3_extremes/{model}.png",
             caption="../report/fig3_extremes.rst",
-            category="3 Models",
+            category="4 Models",
             subcategory="{model}",
         ),
         svg="results/figures/fig3_extremes/{model}.svg",
@@ -47,7 +47,7 @@ rule plot_variance_explained:
         png=report(
             figure("fig4_variance_explained")["png"],
             caption="../report/fig4_variance_explained.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
         svg=figure("fig4_variance_explained")["svg"],
     log:
@@ -70,7 +70,7 @@ rule plot_component_variance:
         png=report(
             figure("fig5_component_variance")["png"],
             caption="../report/fig5_component_variance.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
         svg=figure("fig5_component_variance")["svg"],
     log:
@@ -95,7 +95,7 @@ rule plot_relative_variance:
         png=report(
             figure("fig6_relative_variance")["png"],
             caption="../report/fig6_relative_variance.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
         svg=figure("fig6_relative_variance")["svg"],
     log:
@@ -119,7 +119,7 @@ rule plot_marker_error:
         png=report(
             figure("fig7_marker_error")["png"],
             caption="../report/fig7_marker_error.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
         ),
         svg=figure("fig7_marker_error")["svg"],
     log:
@@ -143,7 +143,7 @@ rule plot_marker_error_map:
         png=report(
             "results/figures/marker_error_map/{model}.png",
             caption="../report/marker_error_map.rst",
-            category="4 Evaluation",
+            category="5 Evaluation",
             subcategory="{model}",
         ),
         svg="results/figures/marker_error_map/{model}.svg",

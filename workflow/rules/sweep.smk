@@ -65,7 +65,7 @@ rule summarize_sweep:
         summary=report(
             "results/sweep/summary.csv",
             caption="../report/sweep_summary.rst",
-            category="5 Sweeps",
+            category="6 Sweeps",
         ),
     log:
         "results/logs/summarize_sweep.log",
@@ -89,7 +89,7 @@ rule plot_sweep:
         png=report(
             "results/sweep/figures/{by}.png",
             caption="../report/sweep_figure.rst",
-            category="5 Sweeps",
+            category="6 Sweeps",
         ),
         svg="results/sweep/figures/{by}.svg",
     log:
