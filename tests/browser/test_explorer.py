@@ -9,7 +9,6 @@ are skipped, with the reason; with CI=true they fail instead.
 from __future__ import annotations
 
 import io
-import os
 import shutil
 import tempfile
 import time
@@ -20,6 +19,7 @@ import pytest
 import yaml
 
 from gnome import Model
+from samples import unavailable
 
 pytestmark = pytest.mark.browser
 
@@ -67,10 +67,7 @@ def missing_requirements():
 def driver():
     missing = missing_requirements()
     if missing:
-        reason = "the browser test needs " + ", ".join(missing)
-        if os.environ.get("CI") == "true":
-            pytest.fail(reason + " (CI=true: failing instead of skipping)")
-        pytest.skip(reason)
+        unavailable("the browser test needs " + ", ".join(missing))
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 

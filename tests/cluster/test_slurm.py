@@ -30,6 +30,7 @@ from slurm_cluster import (  # noqa: E402
     rule_groups,
     submissions,
 )
+from samples import REDUCED_CORPUS, unavailable  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 PROFILE = "workflow/profiles/slurm"
@@ -38,21 +39,9 @@ CLUSTER_COMMAND = ["--executor", "slurm", "--workflow-profile", PROFILE, "sweep"
 LOCAL_COMMAND = ["--workflow-profile", "workflow/profiles/default", "sweep"]
 # The workflow tests' reduced corpus (8 reliable VCVs, 2 that cleaning drops) and reduced sweep.
 REDUCED = {
-    "simulation": {
-        "vowels": ["a", "i"],
-        "consonants": ["d", "p", "l", "sh", "t"],
-        "reliable_vowels": ["a", "i"],
-        "reliable_consonants": ["d", "p", "l", "sh"],
-    },
+    "simulation": REDUCED_CORPUS,
     "sweep": {"guide_sets": ["plain", "paper", "chin-only"], "degrees": [1, 3], "alignments": ["kabsch"]},
 }
-
-
-def unavailable(reason):
-    """Skip with the reason; under CI (CI=true) the cluster test must run, so fail instead."""
-    if os.environ.get("CI") == "true":
-        pytest.fail(f"{reason} (CI=true, so this is a failure, not a skip)")
-    pytest.skip(reason)
 
 
 def project(directory):

@@ -23,20 +23,8 @@ from gnome.animate import (
 )
 from gnome.io import read_recording, write_c3d, write_trc
 from gnome.plots import face_mesh, mesh_edges
+from samples import FACE, FACE_MARKERS as MARKERS
 
-MARKERS = ["FHL", "FHR", "NOS", "ULC", "LLC", "LCL", "LCR", "CHN"]
-FACE = np.array(
-    [
-        [-40.0, 80.0, 90.0],
-        [40.0, 80.0, 90.0],
-        [0.0, 122.0, 30.0],
-        [0.0, 108.0, 0.0],
-        [0.0, 106.0, -16.0],
-        [25.0, 95.0, -8.0],
-        [-25.0, 95.0, -8.0],
-        [0.0, 100.0, -50.0],
-    ]
-)
 #: The markers each made-up articulator moves (lower face: jaw; mouth: lips), mm per unit.
 JAW = np.zeros_like(FACE)
 JAW[[4, 5, 6, 7]] = [[0.0, -1.0, -8.0], [0.0, -0.5, -3.0], [0.0, -0.5, -3.0], [0.0, -2.0, -12.0]]

@@ -20,20 +20,8 @@ from gnome.explorer import (
     trajectories_from_frames,
 )
 from gnome.plots import face_mesh
+from samples import FACE, FACE_MARKERS as MARKERS
 
-MARKERS = ["FHL", "FHR", "NOS", "ULC", "LLC", "LCL", "LCR", "CHN"]
-NEUTRAL = np.array(
-    [
-        [-40.0, 80.0, 90.0],
-        [40.0, 80.0, 90.0],
-        [0.0, 122.0, 30.0],
-        [0.0, 108.0, 0.0],
-        [0.0, 106.0, -16.0],
-        [25.0, 95.0, -8.0],
-        [-25.0, 95.0, -8.0],
-        [0.0, 100.0, -50.0],
-    ]
-)
 UTTERANCES = ["a-d-a", "i-p-i", "u-l-u"]
 FRAMES_EACH = 40
 
@@ -48,7 +36,7 @@ def make_frames(n_dims=3, seed=0):
     time = np.arange(n_frames) / 25.0
     jaw = np.sin(time * 1.3) * 6.0
     lips = np.cos(time * 2.1 + 0.5) * 3.0
-    neutral = NEUTRAL if n_dims == 3 else NEUTRAL[:, 1:]
+    neutral = FACE if n_dims == 3 else FACE[:, 1:]
     loadings = rng.normal(size=(3, *neutral.shape))
     coords = (
         neutral
@@ -216,7 +204,7 @@ def page_arguments(saved):
         (lambda d, a: d["components"][0].pop("coefficients"), r"malformed model file"),
         (lambda d, a: d.update(markers=MARKERS[:-1]), r"names 7 markers for 8 markers"),
         (lambda d, a: a.update(triangles=[[0, 1, 8]]), r"triangles must index markers 0\.\.7, got indices 0\.\.8"),
-        (lambda d, a: a.update(triangles=[[0.0, 1.0, 2.0]]), r"triangles must hold integer marker indices"),
+        (lambda d, a: a.update(triangles=[[0.0, 1.5, 2.0]]), r"triangles must hold integer marker indices"),
         (lambda d, a: a.update(triangles=[[0, 1]]), r"triangles must have shape \(n_triangles, 3\), got \(1, 2\)"),
         (lambda d, a: a.update(trajectories=[]), r"trajectories is empty"),
         (lambda d, a: a.update(trajectories={"a": 1}), r"trajectories must be a list of"),

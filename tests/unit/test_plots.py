@@ -16,6 +16,7 @@ import pandas as pd
 import pytest
 
 from gnome import plots
+from samples import FACE, FACE_MARKERS as MARKERS
 
 # Coordinates are compared after a float round trip through matplotlib (float64 throughout).
 ATOL = 1e-9
@@ -25,20 +26,7 @@ ATOL = 1e-9
 # Fixtures: small, made-up but plausible inputs
 # --------------------------------------------------------------------------------------------
 
-MARKERS = ["FHL", "FHR", "NOS", "ULC", "LLC", "LCL", "LCR", "CHN"]
 REFERENCE = ["FHL", "FHR"]
-POSITIONS = np.array(
-    [
-        [-40.0, 80.0, 90.0],
-        [40.0, 80.0, 90.0],
-        [0.0, 122.0, 30.0],
-        [0.0, 108.0, 0.0],
-        [0.0, 106.0, -16.0],
-        [25.0, 95.0, -8.0],
-        [-25.0, 95.0, -8.0],
-        [0.0, 100.0, -50.0],
-    ]
-)
 
 #: Midsagittal EMA coils (MOCHA-TIMIT-like): incisors, lips, tongue tip/body/dorsum, velum; (n, 2) in mm.
 EMA_MARKERS = ["UI", "LI", "UL", "LL", "TT", "TB", "TD", "V"]
@@ -184,7 +172,7 @@ _SAVE_SCRIPT = textwrap.dedent(
         "pyplot": "matplotlib.pyplot" in sys.modules,
     }}))
     """
-).format(positions=POSITIONS.tolist(), markers=MARKERS, reference=REFERENCE)
+).format(positions=FACE.tolist(), markers=MARKERS, reference=REFERENCE)
 
 
 def test_save_figure_gives_identical_files_across_processes(tmp_path):
@@ -260,15 +248,15 @@ def test_figures_are_freed_once_unreferenced():
 
 
 def test_marker_layout_draws_every_marker_and_marks_references():
-    figure = plots.plot_marker_layout(POSITIONS, MARKERS, REFERENCE)
+    figure = plots.plot_marker_layout(FACE, MARKERS, REFERENCE)
     frontal, profile = figure.axes[:2]
     lines = lines_by_label(frontal)
     reference = lines["head reference"]
-    np.testing.assert_allclose(reference.get_xdata(), POSITIONS[[0, 1], 0], atol=ATOL)
-    np.testing.assert_allclose(reference.get_ydata(), POSITIONS[[0, 1], 2], atol=ATOL)
+    np.testing.assert_allclose(reference.get_xdata(), FACE[[0, 1], 0], atol=ATOL)
+    np.testing.assert_allclose(reference.get_ydata(), FACE[[0, 1], 2], atol=ATOL)
     face = lines["face marker"]
-    np.testing.assert_allclose(face.get_xdata(), POSITIONS[2:, 0], atol=ATOL)
-    np.testing.assert_allclose(face.get_ydata(), POSITIONS[2:, 2], atol=ATOL)
+    np.testing.assert_allclose(face.get_xdata(), FACE[2:, 0], atol=ATOL)
+    np.testing.assert_allclose(face.get_ydata(), FACE[2:, 2], atol=ATOL)
     assert sorted(text.get_text() for text in frontal.texts) == sorted(MARKERS)
     # The profile labels the speaker's left (x > 0) and the midline only.
     assert sorted(text.get_text() for text in profile.texts) == sorted(set(MARKERS) - {"FHL", "LCR"})
@@ -281,11 +269,11 @@ def test_marker_layout_draws_every_marker_and_marks_references():
 
 def test_marker_layout_refuses_unknown_reference_and_shape_mismatch():
     with pytest.raises(ValueError, match="plot_marker_layout: reference marker.*NSB not in markers"):
-        plots.plot_marker_layout(POSITIONS, MARKERS, ["NSB"])
+        plots.plot_marker_layout(FACE, MARKERS, ["NSB"])
     with pytest.raises(
         ValueError, match=r"plot_marker_layout: positions must have shape \(7, 2\) or \(7, 3\), got \(8, 3\)"
     ):
-        plots.plot_marker_layout(POSITIONS, MARKERS[:-1], REFERENCE)
+        plots.plot_marker_layout(FACE, MARKERS[:-1], REFERENCE)
     with pytest.raises(
         ValueError, match=r"plot_marker_layout: positions must have shape \(7, 2\) or \(7, 3\), got \(8, 2\)"
     ):
@@ -328,7 +316,7 @@ def test_marker_layout_of_2d_data_is_one_midsagittal_panel():
     assert figure.get_size_inches()[0] <= 9.0
 
 
-@pytest.mark.parametrize("positions", [POSITIONS, EMA_POSITIONS], ids=["3-D", "2-D"])
+@pytest.mark.parametrize("positions", [FACE, EMA_POSITIONS], ids=["3-D", "2-D"])
 def test_marker_layout_without_reference_markers(positions):
     figure = plots.plot_marker_layout(positions, MARKERS, [])
     for axes in figure.axes:
@@ -343,7 +331,7 @@ def test_marker_layout_without_reference_markers(positions):
 
 
 def extremes_input():
-    neutral = POSITIONS.copy()
+    neutral = FACE.copy()
     jaw = np.zeros_like(neutral)
     jaw[[4, 7], 2] = -10.0
     lips = np.zeros_like(neutral)
@@ -521,11 +509,11 @@ def error_scatter(axes):
 
 
 def test_marker_error_map_draws_each_marker_at_its_position_coloured_and_sized_by_its_error():
-    figure = plots.plot_marker_error_map(POSITIONS, MARKER_ERRORS, MARKERS, title="gnoME, 6 components")
+    figure = plots.plot_marker_error_map(FACE, MARKER_ERRORS, MARKERS, title="gnoME, 6 components")
     frontal, profile, colorbar = figure.axes
     for axes, view in ((frontal, [0, 2]), (profile, [1, 2])):
         scatter = error_scatter(axes)
-        np.testing.assert_allclose(scatter.get_offsets(), POSITIONS[:, view], atol=ATOL)
+        np.testing.assert_allclose(scatter.get_offsets(), FACE[:, view], atol=ATOL)
         np.testing.assert_allclose(scatter.get_array(), MARKER_ERRORS, atol=ATOL)
         # Larger error, larger circle; the same colour scale from 0 mm in both panels.
         sizes = scatter.get_sizes()
@@ -538,7 +526,7 @@ def test_marker_error_map_draws_each_marker_at_its_position_coloured_and_sized_b
     # In profile the near side is drawn again over the far side.
     on_top = next(collection for collection in profile.collections if collection.get_label() == "_near side on top")
     near = [MARKERS.index(name) for name in MARKERS if name not in {"FHL", "LCR"}]
-    np.testing.assert_allclose(on_top.get_offsets(), POSITIONS[near][:, [1, 2]], atol=ATOL)
+    np.testing.assert_allclose(on_top.get_offsets(), FACE[near][:, [1, 2]], atol=ATOL)
     np.testing.assert_allclose(on_top.get_array(), MARKER_ERRORS[near], atol=ATOL)
     assert "mm" in colorbar.get_ylabel()
     assert figure.get_suptitle().startswith("gnoME, 6 components")
@@ -559,7 +547,7 @@ def test_marker_error_map_of_2d_data_is_one_midsagittal_panel():
 
 
 def test_marker_error_map_with_all_errors_zero_draws_equal_circles():
-    scatter = error_scatter(plots.plot_marker_error_map(POSITIONS, np.zeros(8), MARKERS, title="t").axes[0])
+    scatter = error_scatter(plots.plot_marker_error_map(FACE, np.zeros(8), MARKERS, title="t").axes[0])
     np.testing.assert_allclose(scatter.get_array(), 0.0)
     assert len(set(scatter.get_sizes().tolist())) == 1
 
@@ -567,23 +555,23 @@ def test_marker_error_map_with_all_errors_zero_draws_equal_circles():
 def test_marker_error_map_refuses_bad_input():
     function = "plot_marker_error_map"
     with pytest.raises(ValueError, match=rf"{function}: errors must have shape \(8,\), one per marker, got \(7,\)"):
-        plots.plot_marker_error_map(POSITIONS, MARKER_ERRORS[:-1], MARKERS, title="t")
+        plots.plot_marker_error_map(FACE, MARKER_ERRORS[:-1], MARKERS, title="t")
     with pytest.raises(ValueError, match=rf"{function}: errors must have shape \(8,\), one per marker, got \(8, 1\)"):
-        plots.plot_marker_error_map(POSITIONS, MARKER_ERRORS[:, None], MARKERS, title="t")
+        plots.plot_marker_error_map(FACE, MARKER_ERRORS[:, None], MARKERS, title="t")
     with pytest.raises(ValueError, match=rf"{function}: positions must have shape \(8, 2\) or \(8, 3\), got \(8, 4\)"):
         plots.plot_marker_error_map(np.zeros((8, 4)), MARKER_ERRORS, MARKERS, title="t")
     with pytest.raises(ValueError, match=rf"{function}: positions must have shape \(7, 2\) or \(7, 3\), got \(8, 3\)"):
-        plots.plot_marker_error_map(POSITIONS, MARKER_ERRORS[:-1], MARKERS[:-1], title="t")
+        plots.plot_marker_error_map(FACE, MARKER_ERRORS[:-1], MARKERS[:-1], title="t")
     nan = MARKER_ERRORS.copy()
     nan[3] = np.nan
     with pytest.raises(ValueError, match=rf"{function}: errors must be finite; entries \[3\] hold NaN"):
-        plots.plot_marker_error_map(POSITIONS, nan, MARKERS, title="t")
+        plots.plot_marker_error_map(FACE, nan, MARKERS, title="t")
     negative = MARKER_ERRORS.copy()
     negative[5] = -0.2
     with pytest.raises(ValueError, match=rf"{function}: errors must be >= 0 \(mm\); entries \[5\] are negative"):
-        plots.plot_marker_error_map(POSITIONS, negative, MARKERS, title="t")
+        plots.plot_marker_error_map(FACE, negative, MARKERS, title="t")
     with pytest.raises(ValueError, match=rf"{function}: markers must be unique, repeated: FHL"):
-        plots.plot_marker_error_map(POSITIONS, MARKER_ERRORS, ["FHL"] * 2 + MARKERS[2:], title="t")
+        plots.plot_marker_error_map(FACE, MARKER_ERRORS, ["FHL"] * 2 + MARKERS[2:], title="t")
 
 
 def test_component_variance_bar_heights_are_percent_of_components_5_and_6():

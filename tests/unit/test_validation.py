@@ -296,6 +296,10 @@ def test_a_training_set_too_small_for_the_model_is_named(fit_spy):
         ({"markers": ["A", "B"]}, r"markers names 2 markers but coords have 4"),
         ({"degree": 7}, r"degree must be an integer from 1 to 5, got 7"),
         ({"guide_set": [{"name": "jaw", "markers": ["CHN"]}]}, r"component 'jaw': marker 'CHN' is not in the data"),
+        (
+            {"guide_set": [{"name": "jaw", "markers": ["CHN"]}], "guide_set_name": "guide set 'paper'"},
+            r"^guide set 'paper', component 'jaw': marker 'CHN' is not in the data",
+        ),
     ],
 )
 def test_cross_validate_refuses_bad_input(change, message):

@@ -14,18 +14,11 @@ import pandas as pd
 import pytest
 import yaml
 from oracle import naive_metrics
+from samples import REDUCED_CORPUS
 
 REPO = Path(__file__).resolve().parents[2]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
-# A reduced corpus: 8 reliable VCVs and 2 that cleaning must drop.
-REDUCED = {
-    "simulation": {
-        "vowels": ["a", "i"],
-        "consonants": ["d", "p", "l", "sh", "t"],
-        "reliable_vowels": ["a", "i"],
-        "reliable_consonants": ["d", "p", "l", "sh"],
-    }
-}
+REDUCED = {"simulation": REDUCED_CORPUS}
 MODELS = ["plain-linear", "guided-linear", "plain-cubic", "guided-cubic"]
 
 pytestmark = pytest.mark.slow

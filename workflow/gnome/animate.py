@@ -296,14 +296,11 @@ class SweepFigure:
         from matplotlib.collections import LineCollection
         from matplotlib.figure import Figure
 
-        from .plots import mesh_edges
+        from .plots import _as_triangles, mesh_edges
 
         self.sweep = sweep
         self.dpi = float(dpi)
-        triangles = np.asarray(triangles, dtype=int).reshape(-1, 3)
-        if triangles.size and (triangles.min() < 0 or triangles.max() >= len(sweep.markers)):
-            raise ValueError(f"SweepFigure: triangles must index markers 0..{len(sweep.markers) - 1}")
-        self.edges = mesh_edges(triangles)
+        self.edges = mesh_edges(_as_triangles(triangles, "SweepFigure", len(sweep.markers)))
         planar = sweep.n_dims == 2
         self.views = _VIEWS_2D if planar else _VIEWS_3D
         labels = _AXIS_LABELS_2D if planar else _AXIS_LABELS_3D

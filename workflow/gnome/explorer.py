@@ -34,7 +34,7 @@ from importlib import resources
 import numpy as np
 
 from .model import Model
-from .plots import face_mesh
+from .plots import _as_triangles, face_mesh
 
 __all__ = ["DEFAULT_MAX_FRAMES", "PLAYBACK_RATE_HZ", "build_explorer", "explorer_page", "trajectories_from_frames"]
 
@@ -61,22 +61,6 @@ def _json_for_script(value) -> str:
     """
     text = json.dumps(value, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
-
-
-def _check_triangles(triangles, n_markers: int) -> np.ndarray:
-    array = np.asarray(triangles)
-    if array.size == 0:
-        array = array.reshape(0, 3)
-    if array.ndim != 2 or array.shape[1] != 3:
-        raise ValueError(f"explorer_page: triangles must have shape (n_triangles, 3), got {array.shape}")
-    if not np.issubdtype(array.dtype, np.integer):
-        raise ValueError(f"explorer_page: triangles must hold integer marker indices, got dtype {array.dtype}")
-    if array.size and (array.min() < 0 or array.max() >= n_markers):
-        raise ValueError(
-            f"explorer_page: triangles must index markers 0..{n_markers - 1}, "
-            f"got indices {array.min()}..{array.max()}"
-        )
-    return array.astype(np.int64)
 
 
 def _check_trajectories(trajectories, n_components: int) -> list[dict]:
@@ -185,7 +169,7 @@ def explorer_page(document, *, triangles, trajectories, rate_hz=None, title=None
     markers = document.get("markers") or [f"m{i + 1}" for i in range(n_markers)]
     if len(markers) != n_markers:
         raise ValueError(f"explorer_page: document names {len(markers)} markers for {n_markers} markers of data")
-    triangles = _check_triangles(triangles, n_markers)
+    triangles = _as_triangles(triangles, "explorer_page", n_markers)
     checked = _check_trajectories(trajectories, len(model.directions_))
     playback_known = rate_hz is not None
     if playback_known:

@@ -329,12 +329,15 @@ def with_shares(table):
     return table
 
 
-def heldout_measures(coords, markers, utterance, *, degree, n_components, guide_set, folds, name):
+def heldout_measures(
+    coords, markers, utterance, *, degree, n_components, guide_set, folds, name, guide_set_name="guide set"
+):
     """:func:`gnome.validation.cross_validate` of one model, with its id in a first column ``model``."""
     from .validation import cross_validate
 
     per_fold = cross_validate(
-        coords, markers, utterance, folds=folds, degree=degree, n_components=n_components, guide_set=guide_set
+        coords, markers, utterance, folds=folds, degree=degree, n_components=n_components, guide_set=guide_set,
+        guide_set_name=guide_set_name,
     )
     per_fold.insert(0, "model", name)
     return per_fold

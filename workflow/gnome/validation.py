@@ -340,7 +340,9 @@ def _check_folds(folds, known):
     return checked
 
 
-def cross_validate(coords, markers, utterance, *, folds, degree, n_components, guide_set=None):
+def cross_validate(
+    coords, markers, utterance, *, folds, degree, n_components, guide_set=None, guide_set_name="guide set"
+):
     """Held-out measures of one model, fitted per fold on the training utterances only.
 
     For each fold the model (:func:`gnome.study.fit_study_model` with
@@ -370,6 +372,7 @@ def cross_validate(coords, markers, utterance, *, folds, degree, n_components, g
         :func:`utterance_folds`; train and test must not share an utterance
     degree, n_components, guide_set : the model, as in :func:`gnome.study.fit_study_model`
         (``guide_set`` is the list of components, or None for a plain model)
+    guide_set_name : how messages name the guide set, e.g. ``"guide set 'paper'"``
 
     Returns
     -------
@@ -399,7 +402,7 @@ def cross_validate(coords, markers, utterance, *, folds, degree, n_components, g
     n_components = _check_integer("n_components", n_components, 1)
     folds = _check_folds(folds, np.unique(utterance))
     if guide_set is not None:
-        resolve_guide_set(guide_set, list(markers), n_components=n_components, n_dims=n_dims)
+        resolve_guide_set(guide_set, list(markers), n_components=n_components, name=guide_set_name, n_dims=n_dims)
     needed = max(degree + 2, n_components + 1)
     masks = []
     for fold in folds:
@@ -417,7 +420,8 @@ def cross_validate(coords, markers, utterance, *, folds, degree, n_components, g
     for fold, (train, test) in zip(folds, masks):
         try:
             model, _ = fit_study_model(
-                coords[train], markers, degree=degree, n_components=n_components, guide_set=guide_set
+                coords[train], markers, degree=degree, n_components=n_components, guide_set=guide_set,
+                guide_set_name=guide_set_name,
             )
         except ValueError as error:
             raise ValueError(f"fold {fold.name!r}: the model cannot be fitted on its training set: {error}") from None

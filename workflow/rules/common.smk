@@ -274,6 +274,16 @@ def study_model_settings():
     }
 
 
+def study_guide_set_names():
+    """How messages name the guide set of each of the study's guided models."""
+    return {
+        model: f"guide set {config['models'][model]['guide_set']!r}"
+        for model in STUDY_MODELS
+        if model in config["models"]
+        and config["models"][model]["guide_set"] is not None
+    }
+
+
 def hand_made_order():
     """Component names of the guide set of the study's guided cubic model, in order."""
     model = (

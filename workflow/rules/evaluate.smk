@@ -77,6 +77,7 @@ rule validate_models:
         runtime=60,
     params:
         models=study_model_settings(),
+        guide_set_names=study_guide_set_names(),
         n_components=config["n_components"],
         validation=validation_settings(),
         components=config["claims"]["components"],

@@ -1,6 +1,7 @@
 """Held-out measures of the study's four models, and bootstrap intervals of the claims.
 
 In: input.frames (aligned frames file), params.models (degree and guide set of each model),
+params.guide_set_names (how messages name each guided model's guide set),
 params.n_components, params.validation (fold scheme, bootstrap resamples, seed),
 params.components, params.tolerance, params.relative_threshold (as for the claims).
 Out: output.heldout (CSV: model, fold, components, held-out measures; fold "pooled"
@@ -25,7 +26,8 @@ with threadpool_limits(limits=snakemake.threads):
     tables = [
         heldout_measures(
             frames["coords"], markers, frames["utterance"], name=name, folds=folds,
-            n_components=params.n_components, **settings,
+            n_components=params.n_components, guide_set_name=params.guide_set_names.get(name, "guide set"),
+            **settings,
         )
         for name, settings in params.models.items()
     ]
