@@ -5,6 +5,7 @@ import tracemalloc
 import numpy as np
 import pytest
 from oracle import naive_fit
+from threadpoolctl import threadpool_info, threadpool_limits
 
 from gnome import Model, _engine
 
@@ -79,10 +80,16 @@ def test_linear_transform_of_correlated_guides_is_the_sequential_encoding():
         residual = residual - model._basis(score, k) @ model.coefficients_[k]
 
 
+def compile_kernels(dtype):
+    """Fit once so the compiled loops exist before memory is traced: compiling is not a fit's memory."""
+    Model(1, degree=3).fit(marker_like(n_frames=50, n_vars=6).astype(dtype))
+
+
 @pytest.mark.parametrize("degree,guided", [(1, False), (3, False), (1, True), (3, True)])
 def test_float32_input_is_never_upcast_whole(degree, guided):
     X = marker_like(n_frames=4000, n_vars=90, seed=30).astype(np.float32)
     guides = [[0, 1, 2], [3, 4, 5], [6, 7, 8]] if guided else None
+    compile_kernels(X.dtype)
     tracemalloc.start()
     model = Model(3, degree=degree, guides=guides).fit(X)
     _, peak = tracemalloc.get_traced_memory()
@@ -99,6 +106,7 @@ def test_float32_input_is_never_upcast_whole(degree, guided):
 def test_peak_memory_stays_below_one_copy_of_X(degree, guided):
     X = marker_like(n_frames=20000, n_vars=60, seed=31)
     guides = [np.arange(3 * k, 3 * k + 9) for k in range(6)] if guided else None
+    compile_kernels(X.dtype)
     tracemalloc.start()
     Model(6, degree=degree, guides=guides).fit(X)
     _, peak = tracemalloc.get_traced_memory()
@@ -119,6 +127,24 @@ def test_fits_are_deterministic_to_the_byte(degree, guided, solver):
         assert a.tobytes() == b.tobytes()
 
 
+@pytest.mark.parametrize("degree,guided", [(1, False), (3, False), (3, True)])
+def test_fits_are_the_same_to_the_byte_on_one_thread_or_two(degree, guided):
+    # Blocks and chunks are summed in a fixed order, so Slurm jobs given one core
+    # write the same files as a workstation.
+    X = marker_like(n_frames=20000, n_vars=60, seed=41)
+    guides = [np.arange(3 * k, 3 * k + 9) for k in range(3)] if guided else None
+    with threadpool_limits(limits=2, user_api="blas"):
+        assert threadpool_info()[0]["num_threads"] == 2
+        two = Model(3, degree=degree, guides=guides).fit(X)
+    with threadpool_limits(limits=1, user_api="blas"):
+        one = Model(3, degree=degree, guides=guides).fit(X)
+    assert _engine.block_rows(X, _engine.LARGE_BLOCK_VALUES) * _engine.LANES < X.shape[0]
+    assert two.variance_explained_.tobytes() == one.variance_explained_.tobytes()
+    assert two.score_max_.tobytes() == one.score_max_.tobytes()
+    for a, b in zip(two.coefficients_ + two.directions_, one.coefficients_ + one.directions_):
+        assert a.tobytes() == b.tobytes()
+
+
 def test_orthonormal_rows_of_an_ill_conditioned_quintic_basis():
     rng = np.random.default_rng(50)
     z = rng.standard_t(3, size=20000)
@@ -129,3 +155,20 @@ def test_orthonormal_rows_of_an_ill_conditioned_quintic_basis():
     np.testing.assert_allclose(Q @ Q.T, np.eye(6), rtol=0, atol=1e-13)
     np.testing.assert_allclose(T.T @ Q, powers, rtol=0, atol=1e-12 * np.abs(powers).max())
     assert np.allclose(T, np.triu(T))
+
+
+def test_a_failed_subset_eigensolver_falls_back_to_the_full_decomposition(monkeypatch):
+    X = marker_like(seed=42)
+    expected = Model(3, degree=3).fit(X)
+    calls = []
+
+    def failing(matrix, **options):
+        calls.append(matrix.shape)
+        size = matrix.shape[0]
+        return np.zeros(size), np.full((size, size), np.nan), 0, None, 1
+
+    monkeypatch.setattr(_engine, "dsyevr", failing)
+    model = Model(3, degree=3).fit(X)
+    assert calls
+    assert_matches_oracle(model, X)
+    np.testing.assert_allclose(model.variance_explained_, expected.variance_explained_, rtol=1e-12)

@@ -38,15 +38,27 @@ second pass for ``Q R`` itself.
 Sums of squares and covariances are taken about the first frame in row blocks
 converted to float64, so coordinates far from the origin lose nothing to
 cancellation, float32 input is neither upcast whole nor copied, and the large
-buffers are one block and a few rows of n_frames values per component.
+buffers are one block per lane and a few rows of n_frames values per component.
+
+Threads: a pass splits its blocks between two lanes, each summing its own in a
+fixed order, so every number is the same on one core or many.  During a fit
+(except with the Lanczos solver) BLAS runs on one thread and the lanes run at
+once: one lane centres its next block while the other multiplies, which one
+multi-threaded BLAS call per block cannot do.  The plain polynomial pass is a
+compiled loop (:mod:`gnome._kernels`) that reads each frame once.
 """
 
 from __future__ import annotations
 
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dsyevr
 from scipy.sparse.linalg import LinearOperator, svds
+from threadpoolctl import ThreadpoolController
 
 SOLVERS = ("auto", "covariance", "passes")
 # Above this many variables "auto" keeps no n_vars x n_vars covariance.
@@ -78,6 +90,16 @@ RANK_TOLERANCE = 1e-10
 # The one-pass regression multiplies rounding errors by the condition number of
 # the basis fixed before the pass; above this the component takes a second pass.
 BASIS_CONDITION_LIMIT = 1e3
+# Passes over X split their blocks between this many lanes (block i to lane
+# i % LANES), each summing its own blocks in order.  Lanes run at once, on one
+# BLAS thread each, when BLAS may use that many threads, else one after the
+# other: the sums are the same either way.  One BLAS call per block leaves cores
+# idle while the next block is centred or its score formed; two lanes overlap
+# that work with the other lane's products.
+LANES = 2
+# Passes of fewer multiplications than this run their lanes one after the other:
+# handing blocks to threads costs more than it saves.
+CONCURRENT_OPERATIONS = 1 << 24
 
 
 def check_finite(X, name="X"):
@@ -110,18 +132,75 @@ def blocks(X, rows=None):
         yield start, np.asarray(X[start : start + rows], dtype=np.float64)
 
 
-def _float64_blocks(X, rows):
-    """Row blocks of ``X`` as float64: views of float64 input, else one reused buffer."""
-    n, p = X.shape
-    buffer = None if X.dtype == np.float64 else np.empty((min(rows, n), p))
-    for start in range(0, n, rows):
-        raw = X[start : start + rows]
-        if buffer is None:
-            yield start, raw
-        else:
-            block = buffer[: len(raw)]
-            np.copyto(block, raw)
-            yield start, block
+class _Lanes:
+    """The lanes of the passes: a thread pool and the BLAS thread limit, made on first use.
+
+    Inside :meth:`active` BLAS runs on one thread, so no BLAS worker thread
+    spins on a core a lane needs, and the lanes run at once when BLAS had at
+    least LANES threads before; elsewhere they run one after the other.
+    """
+
+    def __init__(self):
+        self.lock = threading.RLock()
+        self.pool = None
+        self.blas = None
+        self.depth = 0
+        self.concurrent = False
+        self.owner = None
+        # The threads BLAS had before the fit, which the compiled loops take (None: their default).
+        self.threads = None
+
+    @contextmanager
+    def active(self):
+        # One fit at a time: the BLAS limit is process-wide and must be restored in order.
+        with self.lock:
+            if self.depth:
+                self.depth += 1
+                try:
+                    yield
+                finally:
+                    self.depth -= 1
+                return
+            if self.blas is None:
+                self.blas = ThreadpoolController().select(user_api="blas")
+            threads = min((library["num_threads"] for library in self.blas.info()), default=1)
+            self.threads = threads
+            self.concurrent = threads >= LANES
+            if self.concurrent and self.pool is None:
+                self.pool = ThreadPoolExecutor(LANES, thread_name_prefix="gnome-lane")
+            self.depth = 1
+            self.owner = threading.current_thread()
+            try:
+                with self.blas.limit(limits=1):
+                    yield
+            finally:
+                self.depth = 0
+                self.concurrent = False
+                self.owner = None
+                self.threads = None
+
+    def run(self, n, rows, work, operations):
+        """``[work(starts) for each lane]``, where ``starts`` are the first rows of that lane's blocks
+        of ``rows`` rows (of ``n``); ``operations`` is about the multiplications of the pass."""
+        starts = range(0, n, rows)
+        tasks = [task for task in (starts[lane::LANES] for lane in range(LANES)) if len(task)]
+        concurrent = self.concurrent and threading.current_thread() is self.owner and operations >= CONCURRENT_OPERATIONS
+        if len(tasks) == 1 or not concurrent:
+            return [work(task) for task in tasks]
+        futures = [self.pool.submit(work, task) for task in tasks]
+        return [future.result() for future in futures]
+
+
+_lanes = _Lanes()
+
+
+def _as_float64(raw, buffer):
+    """``raw`` as float64: itself when it is, else copied into the start of ``buffer``."""
+    if raw.dtype == np.float64:
+        return raw
+    block = buffer[: len(raw)]
+    np.copyto(block, raw)
+    return block
 
 
 @dataclass
@@ -138,10 +217,26 @@ class Fitted:
 
 
 # ---------------------------------------------------------------------- small algebra
+def _top_eigenvectors(matrix, count):
+    """Unit eigenvectors of the ``count`` largest eigenvalues of a symmetric matrix, largest
+    first, as columns.
+
+    LAPACK's dsyevr for that subset alone (MRRR) costs a third of a full
+    decomposition; inside a fit all BLAS runs on one thread, so scipy's OpenBLAS
+    and numpy's do not contend for the cores.
+    """
+    size = matrix.shape[0]
+    count = min(count, size)
+    _, vectors, found, _, info = dsyevr(matrix, compute_v=1, range="I", il=size - count + 1, iu=size)
+    if info != 0 or found != count or not np.all(np.isfinite(vectors[:, :count])):
+        _, vectors = np.linalg.eigh(matrix)  # LAPACK's divide and conquer
+        return vectors[:, ::-1][:, :count]
+    return vectors[:, :count][:, ::-1]
+
+
 def _top_eigenvector(matrix):
     """Unit eigenvector of the largest eigenvalue of a symmetric matrix, largest entry positive."""
-    _, vectors = np.linalg.eigh(matrix)
-    return _fix_sign(vectors[:, -1])
+    return _fix_sign(_top_eigenvectors(matrix, 1)[:, 0])
 
 
 def _fix_sign(direction):
@@ -218,19 +313,6 @@ def _monomial_triangular(Q, z):
     return np.triu(T)
 
 
-def _hermite_rows(z, out):
-    """Normalized probabilists' Hermite polynomials of ``z`` into ``out`` (m, len(z)), row 0 preset to 1.
-
-    ``h_0 = 1``, ``h_1 = z``, ``h_{j+1} = (z h_j - sqrt(j) h_{j-1}) / sqrt(j + 1)``:
-    orthonormal for a standard normal ``z``.
-    """
-    out[1] = z
-    for j in range(1, out.shape[0] - 1):
-        np.multiply(z, out[j], out=out[j + 1])
-        out[j + 1] -= np.sqrt(j) * out[j - 1]
-        out[j + 1] *= 1.0 / np.sqrt(j + 1)
-
-
 def _is_full_rank(triangular):
     diagonal = np.abs(np.diag(triangular))
     return bool(np.all(diagonal > RANK_TOLERANCE * diagonal.max()))
@@ -244,9 +326,11 @@ def _rank_error(label, degree):
 
 
 def _score_stats(scores, floor, label):
-    score_mean = float(scores.mean())
-    score_std = float(scores.std())
-    if score_std <= np.sqrt(floor / scores.size):
+    return _checked_stats(float(scores.mean()), float(scores.std()), scores.size, floor, label)
+
+
+def _checked_stats(score_mean, score_std, n, floor, label):
+    if score_std <= np.sqrt(floor / n):
         raise ValueError(f"component {label}: its score has no variance")
     return score_mean, score_std
 
@@ -279,25 +363,32 @@ def _first_pass(X, *, covariance):
     """
     n, p = X.shape
     shift = np.array(X[0], dtype=np.float64)
-    rows = block_rows(X, LARGE_BLOCK_VALUES if covariance else STREAM_BLOCK_VALUES, share=FIRST_PASS_SHARE)
-    buffer = np.empty((rows, p))
-    ones = np.ones(rows)
-    sums = np.zeros(p)
-    if covariance:
-        cross = np.zeros((p, p))
-        product = np.empty_like(cross)
-    else:
+    rows = block_rows(X, LARGE_BLOCK_VALUES if covariance else STREAM_BLOCK_VALUES, share=FIRST_PASS_SHARE * LANES)
+
+    def lane(starts):
+        buffer = np.empty((rows, p))
+        ones = np.ones(rows)
+        sums = np.zeros(p)
+        cross = np.zeros((p, p)) if covariance else None
+        product = np.empty_like(cross) if covariance else None
         squares = 0.0
-    for start in range(0, n, rows):
-        raw = X[start : start + rows]
-        centred = buffer[: len(raw)]
-        np.subtract(raw, shift, out=centred)
-        sums += ones[: len(raw)] @ centred
-        if covariance:
-            np.matmul(centred.T, centred, out=product)
-            cross += product
-        else:
-            squares += float(np.einsum("ij,ij->", centred, centred))
+        for start in starts:
+            raw = X[start : start + rows]
+            centred = buffer[: len(raw)]
+            np.subtract(raw, shift, out=centred)
+            sums += ones[: len(raw)] @ centred
+            if covariance:
+                np.matmul(centred.T, centred, out=product)
+                cross += product
+            else:
+                squares += float(np.einsum("ij,ij->", centred, centred))
+        return sums, cross, squares
+
+    # About three operations per value without the covariance: subtract, sum, square.
+    parts = _lanes.run(n, rows, lane, n * p * (p if covariance else 3))
+    sums = sum(part[0] for part in parts)
+    cross = sum(part[1] for part in parts) if covariance else None
+    squares = sum(part[2] for part in parts)
     finite = np.all(np.isfinite(sums)) and (np.all(np.isfinite(np.diag(cross))) if covariance else np.isfinite(squares))
     if not finite:
         check_finite(X)
@@ -307,7 +398,6 @@ def _first_pass(X, *, covariance):
         cross -= n * np.outer(offset, offset)
         total = float(np.trace(cross))
     else:
-        cross = None
         total = float(squares - n * (offset @ offset))
     return mean, total, cross
 
@@ -342,25 +432,36 @@ def _project_pass(X, mean, Q):
     The products are linear in X, so centring after the product loses little:
     the rounding error grows with |mean| / spread, not with its square.
     """
-    if X.dtype == np.float64:
-        product = Q @ X
-    else:
-        product = np.zeros((Q.shape[0], X.shape[1]))
-        for start, block in _float64_blocks(X, block_rows(X)):
+    n, p = X.shape
+    rows = block_rows(X, LARGE_BLOCK_VALUES, buffered=X.dtype != np.float64)
+
+    def lane(starts):
+        buffer = None if X.dtype == np.float64 else np.empty((rows, p))
+        product = np.zeros((Q.shape[0], p))
+        for start in starts:
+            block = _as_float64(X[start : start + rows], buffer)
             product += Q[:, start : start + len(block)] @ block
+        return product
+
+    product = sum(_lanes.run(n, rows, lane, n * p * Q.shape[0]))
     product -= np.outer(Q.sum(axis=1), mean)
     return product
 
 
 def _times_pass(X, mean, W):
     """``(X - mean) @ W`` for W of shape (n_vars, m), in one pass: shape (n_frames, m), Fortran order."""
+    n, p = X.shape
     rows_of_w = np.ascontiguousarray(W.T)
-    if X.dtype == np.float64:
-        out = rows_of_w @ X.T
-    else:
-        out = np.empty((W.shape[1], X.shape[0]))
-        for start, block in _float64_blocks(X, block_rows(X)):
-            out[:, start : start + len(block)] = rows_of_w @ block.T
+    out = np.empty((W.shape[1], n))
+    rows = block_rows(X, LARGE_BLOCK_VALUES, buffered=X.dtype != np.float64)
+
+    def lane(starts):
+        buffer = None if X.dtype == np.float64 else np.empty((rows, p))
+        for start in starts:
+            block = _as_float64(X[start : start + rows], buffer)
+            np.matmul(rows_of_w, block.T, out=out[:, start : start + len(block)])
+
+    _lanes.run(n, rows, lane, n * p * W.shape[1])
     out -= (mean @ W)[:, None]
     return out.T
 
@@ -369,32 +470,24 @@ def _score_pass(X, mean, direction, offsets, scale, degree, first, hermite):
     """The score ``s = (X - mean) d - offsets`` and ``F[first:] @ X``, in one pass.
 
     ``F`` (degree + 1, n_frames), written to ``hermite``, are the normalized
-    Hermite rows of ``s / scale`` (see :func:`_hermite_rows`), built block by
-    block as the score is, so each block of X is read from memory once.  Returns
-    ``s`` and ``F[first:] @ X`` (uncentred, shape (degree + 1 - first, n_vars)).
+    probabilists' Hermite polynomials of ``s / scale`` (orthonormal for a normal
+    score), formed frame by
+    frame as the score is, so each frame of X is read from memory once (a
+    compiled loop, :mod:`gnome._kernels`).  Returns ``s`` and ``F[first:] @ X``
+    (uncentred, shape (degree + 1 - first, n_vars)) and the scores' sum, sum of squares,
+    minimum and maximum.
     """
-    n, p = X.shape
-    scores = np.empty(n)
-    hermite[0] = 1.0
-    product = np.zeros((degree + 1 - first, p))
-    part = np.empty_like(product)
+    from gnome import _kernels  # numba is imported only for the fits that need it
+
+    most = _kernels.numba.config.NUMBA_NUM_THREADS
+    _kernels.numba.set_num_threads(most if _lanes.threads is None else min(_lanes.threads, most))
+    scores = np.empty(X.shape[0])
     constant = float(mean @ direction)
-    inverse_scale = 1.0 / scale
-    # Float64 blocks are views of X: only float32 input needs a (bounded) buffer.
-    size = block_rows(X, LARGE_BLOCK_VALUES, buffered=X.dtype != np.float64)
-    for start, block in _float64_blocks(X, size):
-        stop = start + len(block)
-        score = scores[start:stop]
-        np.matmul(block, direction, out=score)
-        score -= constant
-        if offsets is not None:
-            score -= offsets[start:stop]
-        basis = hermite[:, start:stop]
-        _hermite_rows(score * inverse_scale, basis)
-        if first <= degree:
-            np.matmul(basis[first:], block, out=part)
-            product += part
-    return scores, product
+    empty = np.empty(0)
+    product, summary = _kernels.score_products(
+        X, constant, direction, empty if offsets is None else offsets, 1.0 / scale, first, hermite, scores
+    )
+    return scores, product, summary
 
 
 # ---------------------------------------------------------------------- the residual
@@ -473,6 +566,15 @@ def fit_components(X, *, guides, n_components, degree, solver, label):
     guides : None (plain) or a list of n_components integer column arrays.
     label : callable giving a component's name for error messages.
     """
+    covariance = solver == "covariance" or (solver == "auto" and X.shape[1] <= MAX_COVARIANCE_VARS)
+    if guides is None and not covariance:
+        # The Lanczos solver's own products run faster on every BLAS thread.
+        return _fit_components(X, guides=guides, n_components=n_components, degree=degree, solver=solver, label=label)
+    with _lanes.active():
+        return _fit_components(X, guides=guides, n_components=n_components, degree=degree, solver=solver, label=label)
+
+
+def _fit_components(X, *, guides, n_components, degree, solver, label):
     p = X.shape[1]
     covariance = solver == "covariance" or (solver == "auto" and p <= MAX_COVARIANCE_VARS)
     if guides is not None:
@@ -571,8 +673,8 @@ def _fit_linear_covariance(X, guides, n_components, label):
             # Deflating C by its top eigenpair leaves the others: the next direction
             # is the next eigenvector, so one decomposition gives them all.
             if k == 0:
-                _, eigenvectors = np.linalg.eigh(cross)
-            direction = _fix_sign(eigenvectors[:, -1 - k])
+                eigenvectors = _top_eigenvectors(cross, n_components)
+            direction = _fix_sign(eigenvectors[:, k])
         else:
             direction = _top_eigenvector(block)
         along = cross @ direction if plain else cross[:, columns] @ direction
@@ -628,8 +730,13 @@ def _fit_plain(X, n_components, degree, covariance, label):
         # The Hermite rows F go where their orthonormal basis Q will be kept.
         hermite = residual.bases[residual.size : residual.size + m]
         offsets = residual.offsets(direction)
-        scores, product = _score_pass(X, mean, direction, offsets, scale, degree, first, hermite)
-        score_mean, score_std = _score_stats(scores, floor, label(k))
+        scores, product, (score_sum, score_squares, score_min, score_max) = _score_pass(
+            X, mean, direction, offsets, scale, degree, first, hermite
+        )
+        # The score has mean 0 up to rounding (R has), so its moments about 0 lose nothing.
+        score_mean = score_sum / n
+        score_std = np.sqrt(max(score_squares / n - score_mean**2, 0.0))
+        _checked_stats(score_mean, score_std, n, floor, label(k))
         # F R = F X - (F 1) mean^T - sum_j (F Q_j^T) M_j, row 0 and (with C) row 1 known.
         basis_residual = np.empty((m, p))
         basis_residual[0] = 0.0
@@ -645,7 +752,8 @@ def _fit_plain(X, n_components, degree, covariance, label):
         triangular = _monomial_triangular(Q, (scores - score_mean) / score_std)
         if not _is_full_rank(triangular):
             raise _rank_error(label(k), degree)
-        if np.linalg.cond(hermite_triangular) <= BASIS_CONDITION_LIMIT:
+        basis_singular = np.linalg.svd(hermite_triangular, compute_uv=False)
+        if basis_singular[0] <= BASIS_CONDITION_LIMIT * basis_singular[-1]:
             # Q R = T_F^-T F R.
             projection = _solve_upper_transposed(hermite_triangular, basis_residual)
         else:
@@ -656,13 +764,19 @@ def _fit_plain(X, n_components, degree, covariance, label):
             cross -= projection.T @ projection
         residual.add(m, projection)
         directions.append(direction)
-        stats[:, k] = score_mean, score_std, scores.min(), scores.max()
+        stats[:, k] = score_mean, score_std, score_min, score_max
         remaining[k] = left
     return Fitted(mean, total, remaining, directions, coefficients, *stats)
 
 
 # ---------------------------------------------------------------------- scores of new frames
 def encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std, degree, *, check=True):
+    """Sequential scores of the frames X, in one pass (see :func:`_encode_arrays`)."""
+    with _lanes.active():
+        return _encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std, degree, check=check)
+
+
+def _encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std, degree, *, check=True):
     """Sequential scores in one pass: ``s_k = X0[:, G_k] d_k - sum_{j<k} P_j(s_j) B_j[:, G_k] d_k``.
 
     For degree 1 the recursion is affine, ``S = S0 - S A - 1 c^T`` with A strictly

@@ -23,7 +23,10 @@ GUIDED_MODELS = [m for m in MODELS if config["models"][m]["guide_set"] is not No
 
 def library(*modules):
     """Paths of the library modules a rule imports, to make them its inputs."""
-    return [str(LIBRARY / f"{name}.py") for name in ("__init__", "model", *modules)]
+    return [
+        str(LIBRARY / f"{name}.py")
+        for name in ("__init__", "model", "_engine", "_kernels", *modules)
+    ]
 
 
 def simulated_utterances():
