@@ -134,7 +134,8 @@ def test_fits_are_the_same_to_the_byte_on_one_thread_or_two(degree, guided):
     X = marker_like(n_frames=20000, n_vars=60, seed=41)
     guides = [np.arange(3 * k, 3 * k + 9) for k in range(3)] if guided else None
     with threadpool_limits(limits=2, user_api="blas"):
-        assert threadpool_info()[0]["num_threads"] == 2
+        if min(library["num_threads"] for library in threadpool_info() if library["user_api"] == "blas") < 2:
+            pytest.skip("needs BLAS on two threads (two cores)")
         two = Model(3, degree=degree, guides=guides).fit(X)
     with threadpool_limits(limits=1, user_api="blas"):
         one = Model(3, degree=degree, guides=guides).fit(X)
