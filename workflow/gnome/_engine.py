@@ -90,12 +90,9 @@ RANK_TOLERANCE = 1e-10
 # The one-pass regression multiplies rounding errors by the condition number of
 # the basis fixed before the pass; above this the component takes a second pass.
 BASIS_CONDITION_LIMIT = 1e3
-# Passes over X split their blocks between this many lanes (block i to lane
-# i % LANES), each summing its own blocks in order.  Lanes run at once, on one
-# BLAS thread each, when BLAS may use that many threads, else one after the
-# other: the sums are the same either way.  One BLAS call per block leaves cores
-# idle while the next block is centred or its score formed; two lanes overlap
-# that work with the other lane's products.
+# Passes split their blocks between this many lanes (block i to lane i % LANES),
+# each summing its blocks in order, so the sums are the same whether the lanes
+# run at once or one after the other (see _Lanes).
 LANES = 2
 # Passes of fewer multiplications than this run their lanes one after the other:
 # handing blocks to threads costs more than it saves.
@@ -135,9 +132,11 @@ def blocks(X, rows=None):
 class _Lanes:
     """The lanes of the passes: a thread pool and the BLAS thread limit, made on first use.
 
-    Inside :meth:`active` BLAS runs on one thread, so no BLAS worker thread
-    spins on a core a lane needs, and the lanes run at once when BLAS had at
-    least LANES threads before; elsewhere they run one after the other.
+    Inside :meth:`active` BLAS runs on one thread, so BLAS wakes no worker
+    thread on a core a lane needs, and the lanes run at once when BLAS had at
+    least LANES threads before; elsewhere they run one after the other.  Two
+    lanes on one thread each beat one BLAS call on two threads per block: one
+    lane centres its next block or forms its scores while the other multiplies.
     """
 
     def __init__(self):
