@@ -140,10 +140,9 @@ class _Lanes:
     """
 
     def __init__(self):
-        self.lock = threading.RLock()
+        self.lock = threading.Lock()
         self.pool = None
         self.blas = None
-        self.depth = 0
         self.concurrent = False
         self.owner = None
         # The threads BLAS had before the fit, which the compiled loops take (None: their default).
@@ -153,13 +152,6 @@ class _Lanes:
     def active(self):
         # One fit at a time: the BLAS limit is process-wide and must be restored in order.
         with self.lock:
-            if self.depth:
-                self.depth += 1
-                try:
-                    yield
-                finally:
-                    self.depth -= 1
-                return
             if self.blas is None:
                 self.blas = ThreadpoolController().select(user_api="blas")
             threads = min((library["num_threads"] for library in self.blas.info()), default=1)
@@ -167,13 +159,11 @@ class _Lanes:
             self.concurrent = threads >= LANES
             if self.concurrent and self.pool is None:
                 self.pool = ThreadPoolExecutor(LANES, thread_name_prefix="gnome-lane")
-            self.depth = 1
             self.owner = threading.current_thread()
             try:
                 with self.blas.limit(limits=1):
                     yield
             finally:
-                self.depth = 0
                 self.concurrent = False
                 self.owner = None
                 self.threads = None
@@ -770,12 +760,6 @@ def _fit_plain(X, n_components, degree, covariance, label):
 
 # ---------------------------------------------------------------------- scores of new frames
 def encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std, degree, *, check=True):
-    """Sequential scores of the frames X, in one pass (see :func:`_encode_arrays`)."""
-    with _lanes.active():
-        return _encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std, degree, check=check)
-
-
-def _encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std, degree, *, check=True):
     """Sequential scores in one pass: ``s_k = X0[:, G_k] d_k - sum_{j<k} P_j(s_j) B_j[:, G_k] d_k``.
 
     For degree 1 the recursion is affine, ``S = S0 - S A - 1 c^T`` with A strictly
