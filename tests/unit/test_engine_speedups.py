@@ -82,7 +82,10 @@ def test_linear_transform_of_correlated_guides_is_the_sequential_encoding():
 
 def compile_kernels(dtype):
     """Fit once so the compiled loops exist before memory is traced: compiling is not a fit's memory."""
-    Model(1, degree=3).fit(marker_like(n_frames=50, n_vars=6).astype(dtype))
+    X = marker_like(n_frames=50, n_vars=6).astype(dtype)
+    for degree in (1, 3):
+        for guides in (None, [[0, 1, 2]]):
+            Model(1, degree=degree, guides=guides).fit(X)
 
 
 @pytest.mark.parametrize("degree,guided", [(1, False), (3, False), (1, True), (3, True)])

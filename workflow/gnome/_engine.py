@@ -51,7 +51,6 @@ compiled loop (:mod:`gnome._kernels`) that reads each frame once.
 from __future__ import annotations
 
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 
@@ -69,9 +68,6 @@ BLOCK_VALUES = 1 << 18
 # Blocks of the covariance and score passes are larger: their BLAS calls need
 # the size, and each block is read from memory once all the same.
 LARGE_BLOCK_VALUES = 1 << 20
-# Blocks of the pass for the mean and sum of squares alone are smaller (512 KiB):
-# its subtraction and reductions run fastest on a buffer that stays in L2.
-STREAM_BLOCK_VALUES = 1 << 16
 MIN_BLOCK_ROWS = 64
 # A block buffer holds at most 1/MAX_BLOCK_SHARE of X's bytes, so small inputs
 # still stream; the first pass, which runs before any other large array
@@ -92,11 +88,8 @@ RANK_TOLERANCE = 1e-10
 BASIS_CONDITION_LIMIT = 1e3
 # Passes split their blocks between this many lanes (block i to lane i % LANES),
 # each summing its blocks in order, so the sums are the same whether the lanes
-# run at once or one after the other (see _Lanes).
+# run at once or one after the other.
 LANES = 2
-# Passes of fewer multiplications than this run their lanes one after the other:
-# handing blocks to threads costs more than it saves.
-CONCURRENT_OPERATIONS = 1 << 24
 
 
 def check_finite(X, name="X"):
@@ -130,22 +123,19 @@ def blocks(X, rows=None):
 
 
 class _Lanes:
-    """The lanes of the passes: a thread pool and the BLAS thread limit, made on first use.
+    """The BLAS thread limit of a fit and the threads its compiled loops take.
 
-    Inside :meth:`active` BLAS runs on one thread, so BLAS wakes no worker
-    thread on a core a lane needs, and the lanes run at once when BLAS had at
-    least LANES threads before; elsewhere they run one after the other.  Two
-    lanes on one thread each beat one BLAS call on two threads per block: one
-    lane centres its next block or forms its scores while the other multiplies.
+    Inside :meth:`active` BLAS runs on one thread, and the compiled loops, whose
+    lanes call BLAS themselves, take the threads BLAS had before: so BLAS wakes
+    no worker thread on a core a lane needs.  Two lanes on one thread each beat
+    one BLAS call on two threads per block: one lane centres its next block or
+    forms its scores while the other multiplies.
     """
 
     def __init__(self):
         self.lock = threading.Lock()
-        self.pool = None
         self.blas = None
-        self.concurrent = False
-        self.owner = None
-        # The threads BLAS had before the fit, which the compiled loops take (None: their default).
+        # The threads BLAS had before the fit, which the compiled loops take (None: outside a fit).
         self.threads = None
 
     @contextmanager
@@ -154,42 +144,43 @@ class _Lanes:
         with self.lock:
             if self.blas is None:
                 self.blas = ThreadpoolController().select(user_api="blas")
-            threads = min((library["num_threads"] for library in self.blas.info()), default=1)
-            self.threads = threads
-            self.concurrent = threads >= LANES
-            if self.concurrent and self.pool is None:
-                self.pool = ThreadPoolExecutor(LANES, thread_name_prefix="gnome-lane")
-            self.owner = threading.current_thread()
+            self.threads = min((library["num_threads"] for library in self.blas.info()), default=1)
             try:
                 with self.blas.limit(limits=1):
                     yield
             finally:
-                self.concurrent = False
-                self.owner = None
                 self.threads = None
-
-    def run(self, n, rows, work, operations):
-        """``[work(starts) for each lane]``, where ``starts`` are the first rows of that lane's blocks
-        of ``rows`` rows (of ``n``); ``operations`` is about the multiplications of the pass."""
-        starts = range(0, n, rows)
-        tasks = [task for task in (starts[lane::LANES] for lane in range(LANES)) if len(task)]
-        concurrent = self.concurrent and threading.current_thread() is self.owner and operations >= CONCURRENT_OPERATIONS
-        if len(tasks) == 1 or not concurrent:
-            return [work(task) for task in tasks]
-        futures = [self.pool.submit(work, task) for task in tasks]
-        return [future.result() for future in futures]
 
 
 _lanes = _Lanes()
 
 
-def _as_float64(raw, buffer):
-    """``raw`` as float64: itself when it is, else copied into the start of ``buffer``."""
-    if raw.dtype == np.float64:
-        return raw
-    block = buffer[: len(raw)]
-    np.copyto(block, raw)
-    return block
+def _compiled(*, blas=False):
+    """The compiled loops (numba is imported on first use), on the threads BLAS had before the fit.
+
+    Outside a fit BLAS keeps its threads, so loops whose lanes call BLAS
+    (``blas``) run their lanes one after the other.
+    """
+    from gnome import _kernels
+
+    most = _kernels.numba.config.NUMBA_NUM_THREADS
+    if _lanes.threads is not None:
+        threads = min(_lanes.threads, most)
+    else:
+        threads = 1 if blas else most
+    _kernels.numba.set_num_threads(threads)
+    return _kernels
+
+
+def _lane_rows(X, values=LARGE_BLOCK_VALUES, **options):
+    """Rows of the blocks of a pass split between the lanes: no more than a lane's share of the
+    frames, so that both lanes have work."""
+    return max(1, min(block_rows(X, values, **options), -(-X.shape[0] // LANES)))
+
+
+def _needs_copy(X):
+    """Whether the compiled passes must convert blocks of X to float64 (float32 or strided X)."""
+    return X.dtype != np.float64 or not X.flags.c_contiguous
 
 
 @dataclass
@@ -237,20 +228,12 @@ def _fix_sign(direction):
 
 def _solve_upper(triangular, right):
     """``triangular^-1 @ right`` for an upper triangular matrix, by back substitution."""
-    size = triangular.shape[0]
-    out = np.empty_like(right)
-    for i in range(size - 1, -1, -1):
-        out[i] = (right[i] - triangular[i, i + 1 :] @ out[i + 1 :]) / triangular[i, i]
-    return out
+    return _compiled().solve_upper(triangular, np.ascontiguousarray(right, dtype=np.float64), False)
 
 
 def _solve_upper_transposed(triangular, right):
     """``triangular^-T @ right`` for an upper triangular matrix, by forward substitution."""
-    size = triangular.shape[0]
-    out = np.empty_like(right)
-    for i in range(size):
-        out[i] = (right[i] - triangular[:i, i] @ out[:i]) / triangular[i, i]
-    return out
+    return _compiled().solve_upper(triangular, np.ascontiguousarray(right, dtype=np.float64), True)
 
 
 def _orthonormal_rows(rows, out=None):
@@ -258,25 +241,18 @@ def _orthonormal_rows(rows, out=None):
     upper triangular ``T`` (m, m) with ``rows = T^T Q``, i.e. ``rows.T = Q.T T``.
 
     Classical Gram-Schmidt with one reorthogonalisation ("twice is enough",
-    Giraud, Langou and Rozloznik 2005): the rows of Q are orthonormal to
-    rounding whenever ``rows`` has full numerical rank.  A row dependent on the
-    earlier ones gives a diagonal of rounding size (checked by the caller).
+    Giraud, Langou and Rozloznik 2005), compiled: the rows of Q are orthonormal
+    to rounding whenever ``rows`` has full numerical rank.  A row dependent on
+    the earlier ones gives a diagonal of rounding size (checked by the caller).
+    ``out`` (C-contiguous float64, may be ``rows`` itself) receives Q.
     """
-    size, n = rows.shape
-    Q = np.empty((size, n)) if out is None else out  # out may be rows itself
-    T = np.zeros((size, size))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for j in range(size):
-            vector = Q[j]
-            if Q is not rows:
-                vector[...] = rows[j]
-            for _ in range(2 if j else 0):
-                weights = Q[:j] @ vector
-                vector -= weights @ Q[:j]
-                T[:j, j] += weights
-            T[j, j] = np.sqrt(vector @ vector)
-            vector /= T[j, j]
-    return Q, T
+    if out is None:
+        Q = np.array(rows, dtype=np.float64, order="C")
+    else:
+        Q = out
+        if Q is not rows:
+            Q[...] = rows
+    return Q, _compiled().orthonormal_rows(Q)
 
 
 def _power_rows(z, degree, out=None):
@@ -289,17 +265,10 @@ def _power_rows(z, degree, out=None):
     return rows
 
 
-def _monomial_triangular(Q, z):
-    """``T = Q P^T`` (upper triangular) for the monomial rows ``P = [1, z, ..., z**degree]`` of
-    orthonormal rows ``Q`` spanning them, one power at a time."""
-    size = Q.shape[0]
-    T = np.empty((size, size))
-    power = np.ones_like(z)
-    for j in range(size):
-        T[:, j] = Q @ power
-        if j + 1 < size:
-            power *= z
-    return np.triu(T)
+def _monomial_triangular(Q, scores, score_mean, score_std):
+    """``T = Q P^T`` (upper triangular) for the monomial rows ``P = [1, z, ..., z**degree]`` of the
+    standardized score ``z = (scores - score_mean) / score_std``, for orthonormal rows ``Q`` spanning them."""
+    return _compiled().monomial_triangular(Q, scores, score_mean, score_std)
 
 
 def _is_full_rank(triangular):
@@ -314,10 +283,6 @@ def _rank_error(label, degree):
     )
 
 
-def _score_stats(scores, floor, label):
-    return _checked_stats(float(scores.mean()), float(scores.std()), scores.size, floor, label)
-
-
 def _checked_stats(score_mean, score_std, n, floor, label):
     if score_std <= np.sqrt(floor / n):
         raise ValueError(f"component {label}: its score has no variance")
@@ -327,7 +292,7 @@ def _checked_stats(score_mean, score_std, n, floor, label):
 def _score_basis(scores, score_mean, score_std, degree, label, out):
     """Orthonormal rows ``Q`` (into ``out``) and returns ``T`` with ``P = Q^T T`` for the
     monomial basis P of the standardized score."""
-    _power_rows((scores - score_mean) / score_std, degree, out=out)
+    _compiled().power_rows(scores, score_mean, score_std, out)
     _, T = _orthonormal_rows(out, out=out)
     if not _is_full_rank(T):
         raise _rank_error(label, degree)
@@ -349,36 +314,17 @@ def _first_pass(X, *, covariance):
     Sums are taken about the first frame, which keeps the cancellation small
     when the coordinates are far from the origin (markers at 1.6 m).  NaN or inf
     anywhere makes the sums non-finite, which is checked once at the end.
+    Both are compiled loops; with the covariance, each lane centres a block
+    and multiplies it by itself.
     """
     n, p = X.shape
     shift = np.array(X[0], dtype=np.float64)
-    rows = block_rows(X, LARGE_BLOCK_VALUES if covariance else STREAM_BLOCK_VALUES, share=FIRST_PASS_SHARE * LANES)
-
-    def lane(starts):
-        buffer = np.empty((rows, p))
-        ones = np.ones(rows)
-        sums = np.zeros(p)
-        cross = np.zeros((p, p)) if covariance else None
-        product = np.empty_like(cross) if covariance else None
-        squares = 0.0
-        for start in starts:
-            raw = X[start : start + rows]
-            centred = buffer[: len(raw)]
-            np.subtract(raw, shift, out=centred)
-            sums += ones[: len(raw)] @ centred
-            if covariance:
-                np.matmul(centred.T, centred, out=product)
-                cross += product
-            else:
-                squares += float(np.einsum("ij,ij->", centred, centred))
-        return sums, cross, squares
-
-    # About three operations per value without the covariance: subtract, sum, square.
-    parts = _lanes.run(n, rows, lane, n * p * (p if covariance else 3))
-    sums = sum(part[0] for part in parts)
-    cross = sum(part[1] for part in parts) if covariance else None
-    squares = sum(part[2] for part in parts)
-    finite = np.all(np.isfinite(sums)) and (np.all(np.isfinite(np.diag(cross))) if covariance else np.isfinite(squares))
+    if covariance:
+        sums, cross = _covariance_pass(X, shift)
+        finite = np.all(np.isfinite(sums)) and np.all(np.isfinite(np.diag(cross)))
+    else:
+        sums, squares = _compiled().shifted_moments(X, shift)
+        finite = np.all(np.isfinite(sums)) and np.all(np.isfinite(squares))
     if not finite:
         check_finite(X)
     offset = sums / n
@@ -387,32 +333,23 @@ def _first_pass(X, *, covariance):
         cross -= n * np.outer(offset, offset)
         total = float(np.trace(cross))
     else:
-        total = float(squares - n * (offset @ offset))
+        cross = None
+        total = float(squares.sum() - n * (offset @ offset))
     return mean, total, cross
 
 
-def _centred_columns(X, columns, mean):
-    """``X[:, columns] - mean[columns]`` as a new float64 array, shape (n_frames, len(columns)).
-
-    Float32 columns are converted run by run of consecutive columns, without a
-    float32 copy beside the float64 one.
-    """
-    if X.dtype == np.float64:
-        out = X[:, columns]
-    else:
-        out = np.empty((X.shape[0], columns.size))
-        breaks = np.flatnonzero(np.diff(columns) != 1) + 1
-        for first, last in zip(np.concatenate([[0], breaks]), np.concatenate([breaks, [columns.size]])):
-            out[:, first:last] = X[:, columns[first] : columns[first] + last - first]
-    out -= mean[columns]
-    return out
+def _covariance_pass(X, shift):
+    """Column sums and cross-products of ``X - shift``, by blocks split between the lanes (compiled)."""
+    rows = _lane_rows(X, share=FIRST_PASS_SHARE * LANES)
+    return _compiled(blas=True).covariance_moments(X, shift, rows, LANES)
 
 
-def _subtract_rows_product(out, rows, right, X):
-    """``out -= rows.T @ right`` in row blocks, so the product never takes a copy of ``out``."""
-    size = block_rows(X, LARGE_BLOCK_VALUES)
-    for start in range(0, out.shape[0], size):
-        out[start : start + size] -= rows[:, start : start + size].T @ right
+def _subtract_product(out, left, rows):
+    """``out -= left @ rows`` in blocks of frames (columns of ``out``), so the product never
+    takes a copy of ``out``."""
+    size = max(MIN_BLOCK_ROWS, BLOCK_VALUES // max(out.shape[0], 1))
+    for start in range(0, out.shape[1], size):
+        out[:, start : start + size] -= left @ rows[:, start : start + size]
 
 
 def _project_pass(X, mean, Q):
@@ -421,60 +358,39 @@ def _project_pass(X, mean, Q):
     The products are linear in X, so centring after the product loses little:
     the rounding error grows with |mean| / spread, not with its square.
     """
-    n, p = X.shape
-    rows = block_rows(X, LARGE_BLOCK_VALUES, buffered=X.dtype != np.float64)
-
-    def lane(starts):
-        buffer = None if X.dtype == np.float64 else np.empty((rows, p))
-        product = np.zeros((Q.shape[0], p))
-        for start in starts:
-            block = _as_float64(X[start : start + rows], buffer)
-            product += Q[:, start : start + len(block)] @ block
-        return product
-
-    product = sum(_lanes.run(n, rows, lane, n * p * Q.shape[0]))
+    rows = _lane_rows(X, buffered=_needs_copy(X))
+    Q = np.ascontiguousarray(Q, dtype=np.float64)
+    product = _compiled(blas=True).project_rows(X, Q, rows, LANES, _needs_copy(X))
     product -= np.outer(Q.sum(axis=1), mean)
     return product
 
 
 def _times_pass(X, mean, W):
     """``(X - mean) @ W`` for W of shape (n_vars, m), in one pass: shape (n_frames, m), Fortran order."""
-    n, p = X.shape
-    rows_of_w = np.ascontiguousarray(W.T)
-    out = np.empty((W.shape[1], n))
-    rows = block_rows(X, LARGE_BLOCK_VALUES, buffered=X.dtype != np.float64)
-
-    def lane(starts):
-        buffer = None if X.dtype == np.float64 else np.empty((rows, p))
-        for start in starts:
-            block = _as_float64(X[start : start + rows], buffer)
-            np.matmul(rows_of_w, block.T, out=out[:, start : start + len(block)])
-
-    _lanes.run(n, rows, lane, n * p * W.shape[1])
+    rows_of_w = np.ascontiguousarray(W.T, dtype=np.float64)
+    out = np.empty((W.shape[1], X.shape[0]))
+    rows = _lane_rows(X, buffered=_needs_copy(X))
+    _compiled(blas=True).times_rows(X, rows_of_w, rows, LANES, _needs_copy(X), out)
     out -= (mean @ W)[:, None]
     return out.T
 
 
 def _score_pass(X, mean, direction, offsets, scale, degree, first, hermite):
-    """The score ``s = (X - mean) d - offsets`` and ``F[first:] @ X``, in one pass.
+    """The score ``s = (X - mean) d - offsets`` and ``F[first:] @ (X - mean)``, in one pass.
 
     ``F`` (degree + 1, n_frames), written to ``hermite``, are the normalized
     probabilists' Hermite polynomials of ``s / scale`` (orthonormal for a normal
     score), formed frame by
     frame as the score is, so each frame of X is read from memory once (a
-    compiled loop, :mod:`gnome._kernels`).  Returns ``s`` and ``F[first:] @ X``
-    (uncentred, shape (degree + 1 - first, n_vars)) and the scores' sum, sum of squares,
+    compiled loop, :mod:`gnome._kernels`).  Returns ``s`` and ``F[first:] @ (X - mean)``
+    (shape (degree + 1 - first, n_vars)) and the scores' sum, sum of squares,
     minimum and maximum.
     """
-    from gnome import _kernels  # numba is imported only for the fits that need it
-
-    most = _kernels.numba.config.NUMBA_NUM_THREADS
-    _kernels.numba.set_num_threads(most if _lanes.threads is None else min(_lanes.threads, most))
     scores = np.empty(X.shape[0])
     constant = float(mean @ direction)
     empty = np.empty(0)
-    product, summary = _kernels.score_products(
-        X, constant, direction, empty if offsets is None else offsets, 1.0 / scale, first, hermite, scores
+    product, summary = _compiled().score_products(
+        X, mean, constant, direction, empty if offsets is None else offsets, 1.0 / scale, first, hermite, scores
     )
     return scores, product, summary
 
@@ -599,25 +515,29 @@ def _fit_guided(X, guides, n_components, degree, label):
     gram = np.zeros((n_components * m, n_components * m))
     directions, triangulars = [], []
     stats = np.zeros((4, n_components))
+    compiled = _compiled()
     for k in range(n_components):
         fitted = slice(0, k * m)
-        residual = _centred_columns(X, guides[k], mean)
+        # The guide's columns of the residual as rows, from its columns of X alone.
+        residual = np.empty((guides[k].size, n))
+        compiled.centred_columns(X, guides[k], mean, residual)
         if k:
-            projections = _recursive_projections(bases[fitted] @ residual, gram, m, k)
-            _subtract_rows_product(residual, bases[fitted], projections, X)
-        guide_cross = residual.T @ residual
+            projections = _recursive_projections(bases[fitted] @ residual.T, gram, m, k)
+            _subtract_product(residual, projections.T, bases[fitted])
+        guide_cross = residual @ residual.T
         if float(np.trace(guide_cross)) <= floor:
             raise _no_variance_error(label(k), guides[k])
         direction = _top_eigenvector(guide_cross)
-        scores = residual @ direction
+        scores = np.empty(n)
+        score_mean, score_std, score_min, score_max = compiled.guide_scores(residual, direction, scores)
         del residual
-        score_mean, score_std = _score_stats(scores, floor, label(k))
+        _checked_stats(score_mean, score_std, n, floor, label(k))
         rows = slice(k * m, (k + 1) * m)
         triangulars.append(_score_basis(scores, score_mean, score_std, degree, label(k), out=bases[rows]))
         gram[rows, : (k + 1) * m] = bases[rows] @ bases[: (k + 1) * m].T
         gram[fitted, rows] = gram[rows, fitted].T
         directions.append(direction)
-        stats[:, k] = score_mean, score_std, scores.min(), scores.max()
+        stats[:, k] = score_mean, score_std, score_min, score_max
     projections = _recursive_projections(_project_pass(X, mean, bases), gram, m, n_components)
     coefficients = []
     remaining = np.zeros(n_components)
@@ -731,18 +651,16 @@ def _fit_plain(X, n_components, degree, covariance, label):
         basis_residual[0] = 0.0
         if covariance:
             basis_residual[1] = along / scale
-        product -= np.outer(hermite[first:].sum(axis=1), mean)
         basis_residual[first:] = residual.remove_fitted(product, hermite[first:])
         del product
         # Q from the QR of the Hermite rows F = T_F^T Q, in place; then P = T^T Q with T = Q P^T.
         Q, hermite_triangular = _orthonormal_rows(hermite, out=hermite)
         if not np.all(np.isfinite(hermite_triangular)) or not _is_full_rank(hermite_triangular):
             raise _rank_error(label(k), degree)
-        triangular = _monomial_triangular(Q, (scores - score_mean) / score_std)
+        triangular = _monomial_triangular(Q, scores, score_mean, score_std)
         if not _is_full_rank(triangular):
             raise _rank_error(label(k), degree)
-        basis_singular = np.linalg.svd(hermite_triangular, compute_uv=False)
-        if basis_singular[0] <= BASIS_CONDITION_LIMIT * basis_singular[-1]:
+        if _compiled().condition(hermite_triangular) <= BASIS_CONDITION_LIMIT:
             # Q R = T_F^-T F R.
             projection = _solve_upper_transposed(hermite_triangular, basis_residual)
         else:

@@ -1,28 +1,209 @@
-"""Compiled loops for the one pass numpy cannot fuse: a plain polynomial component's score and
-the products of its polynomials with X, from one read of each frame.
+"""Compiled loops of the fitting engine, where numpy would read the data more than once or
+spend more time dispatching small operations than computing them.
 
-With numpy the pass costs a matrix-vector product and a matrix product with a
-few rows per block, which read each block two or three times; here each frame
-is read from memory once and its row stays in cache for both.  The frames are
-cut into chunks of CHUNK_ROWS, each summed on its own and the chunks added in
-order, so the result does not depend on the number of threads.
+- :func:`shifted_moments`: the column sums and sums of squares of X about a
+  frame, from one read (numpy needs a centred copy of each block first).
+- :func:`covariance_moments`: the same sums and the cross-products, by blocks
+  centred in a buffer and multiplied by BLAS, on threads that need no Python.
+- :func:`score_products`: a plain polynomial component's score and the
+  products of its polynomials with X, from one read of each frame (numpy needs
+  a matrix-vector product and a matrix product per block).
+- :func:`orthonormal_rows` and :func:`monomial_triangular`: the thin QR of a
+  score's few basis rows, a few dozen short loops that cost numpy a call each.
+
+Passes over X cut the frames into chunks of CHUNK_ROWS (or blocks dealt to
+lanes), each summed on its own and added in order, so the result does not
+depend on the number of threads.
 """
 
 from __future__ import annotations
 
+import llvmlite.binding
 import numba
 import numpy as np
+from numba import types
+from numba.extending import get_cython_function_address
 
 CHUNK_ROWS = 1024
+
+
+def _fortran(module, name, arguments):
+    """A routine of scipy's BLAS or LAPACK, callable from compiled loops.
+
+    Called by a symbol name registered with LLVM (not a ctypes pointer), so the
+    loops that call it can be cached; every argument is a pointer.
+    """
+    symbol = f"gnome_{name}"
+    llvmlite.binding.add_symbol(symbol, get_cython_function_address(f"scipy.linalg.cython_{module}", name))
+    return types.ExternalFunction(symbol, types.void(*[types.voidptr] * arguments))
+
+
+_dsyrk = _fortran("blas", "dsyrk", 10)
+_dgemm = _fortran("blas", "dgemm", 13)
+
+
+@numba.njit(nogil=True, cache=True)
+def _add_cross_products(block, rows, out):  # pragma: no cover
+    """``out += block[:rows].T @ block[:rows]`` in the upper triangle of ``out`` (C order), by dsyrk."""
+    p = block.shape[1]
+    # In Fortran order the C-order block is its transpose A (p x rows) and ``out``'s
+    # upper triangle is the lower one, so this is C = A A^T + C, lower.
+    lower = np.array([ord("L")], dtype=np.uint8)
+    plain = np.array([ord("N")], dtype=np.uint8)
+    size = np.array([p], dtype=np.int32)
+    depth = np.array([rows], dtype=np.int32)
+    one = np.array([1.0])
+    _dsyrk(lower.ctypes, plain.ctypes, size.ctypes, depth.ctypes, one.ctypes, block.ctypes, size.ctypes, one.ctypes, out.ctypes, size.ctypes)
+
+
+@numba.njit(nogil=True, cache=True)
+def _multiply(transposed_a, transposed_b, m, n, k, a, lda, b, ldb, beta, c, ldc):  # pragma: no cover
+    """Fortran-order ``C = op(A) op(B) + beta C`` (C: m x n) by dgemm; a, b, c are arrays whose
+    first element starts each matrix."""
+    codes = np.array([ord("T") if transposed_a else ord("N"), ord("T") if transposed_b else ord("N")], dtype=np.uint8)
+    sizes = np.array([m, n, k, lda, ldb, ldc], dtype=np.int32)
+    scalars = np.array([1.0, beta])
+    _dgemm(
+        codes[0:].ctypes, codes[1:].ctypes, sizes[0:].ctypes, sizes[1:].ctypes, sizes[2:].ctypes,
+        scalars[0:].ctypes, a.ctypes, sizes[3:].ctypes, b.ctypes, sizes[4:].ctypes,
+        scalars[1:].ctypes, c.ctypes, sizes[5:].ctypes,
+    )
+
+
+@numba.njit(nogil=True, cache=True)
+def _float64_rows(X, start, size, buffer):  # pragma: no cover
+    """Rows ``start : start + size`` of X copied into the start of ``buffer`` as float64."""
+    for i in range(size):
+        row = X[start + i]
+        out = buffer[i]
+        for j in range(row.size):
+            out[j] = row[j]
+    return buffer
+
+
+@numba.njit(parallel=True, nogil=True, cache=True)
+def project_rows(X, Q, rows, lanes, copy):  # pragma: no cover
+    """``Q @ X`` for rows Q (m, n_frames) of float64, shape (m, n_vars), by dgemm per block.
+
+    Blocks of ``rows`` frames go to the lanes as in :func:`covariance_moments`;
+    ``copy`` converts each block to float64 first (float32 or strided X).
+    """
+    n, p = X.shape
+    m = Q.shape[0]
+    blocks = (n + rows - 1) // rows
+    products = np.zeros((lanes, m, p))
+    for lane in numba.prange(lanes):
+        buffer = np.empty((rows if copy else 0, p))
+        for block in range(lane, blocks, lanes):
+            start = block * rows
+            size = min(n, start + rows) - start
+            # In Fortran order: P^T (p x m) += B^T (p x size) Q_block^T (size x m).
+            if copy:
+                data = _float64_rows(X, start, size, buffer)
+                _multiply(False, False, p, m, size, data, p, Q[:, start:], n, 1.0, products[lane], p)
+            else:
+                _multiply(False, False, p, m, size, X[start:], p, Q[:, start:], n, 1.0, products[lane], p)
+    total = np.zeros((m, p))
+    for lane in range(lanes):
+        total += products[lane]
+    return total
+
+
+@numba.njit(parallel=True, nogil=True, cache=True)
+def times_rows(X, rows_of_w, rows, lanes, copy, out):  # pragma: no cover
+    """Fill ``out`` (m, n_frames) with ``rows_of_w @ X.T`` (rows_of_w: (m, n_vars)), by dgemm per
+    block, the blocks dealt to lanes as in :func:`project_rows`."""
+    n, p = X.shape
+    m = rows_of_w.shape[0]
+    blocks = (n + rows - 1) // rows
+    for lane in numba.prange(lanes):
+        buffer = np.empty((rows if copy else 0, p))
+        for block in range(lane, blocks, lanes):
+            start = block * rows
+            size = min(n, start + rows) - start
+            # In Fortran order: out_block^T (size x m) = B (size x p) W (p x m).
+            if copy:
+                data = _float64_rows(X, start, size, buffer)
+                _multiply(True, False, size, m, p, data, p, rows_of_w, p, 0.0, out[:, start:], n)
+            else:
+                _multiply(True, False, size, m, p, X[start:], p, rows_of_w, p, 0.0, out[:, start:], n)
+
+
+@numba.njit(parallel=True, nogil=True, cache=True)
+def covariance_moments(X, shift, rows, lanes):  # pragma: no cover
+    """Column sums and cross-products of ``X - shift`` (shift: one frame), in float64.
+
+    Blocks of ``rows`` frames go to ``lanes`` lanes (block i to lane i % lanes),
+    each centring its blocks in its own buffer and adding their cross-products
+    in order; the lanes run at once on as many threads as numba has.
+    """
+    n, p = X.shape
+    blocks = (n + rows - 1) // rows
+    sums = np.zeros((lanes, p))
+    cross = np.zeros((lanes, p, p))
+    for lane in numba.prange(lanes):
+        buffer = np.empty((rows, p))
+        lane_sums = sums[lane]
+        for block in range(lane, blocks, lanes):
+            start = block * rows
+            size = min(n, start + rows) - start
+            for i in range(size):
+                row = X[start + i]
+                out = buffer[i]
+                for j in range(p):
+                    out[j] = row[j] - shift[j]
+                    lane_sums[j] += out[j]
+            _add_cross_products(buffer, size, cross[lane])
+    total_sums = np.zeros(p)
+    total = np.zeros((p, p))
+    for lane in range(lanes):
+        total_sums += sums[lane]
+        total += cross[lane]
+    for a in range(p):
+        for b in range(a + 1, p):
+            total[b, a] = total[a, b]
+    return total_sums, total
+
+
+@numba.njit(parallel=True, nogil=True, cache=True)
+def shifted_moments(X, shift):  # pragma: no cover
+    """Column sums and column sums of squares of ``X - shift`` (shift: one frame), in float64."""
+    n, p = X.shape
+    chunks = (n + CHUNK_ROWS - 1) // CHUNK_ROWS
+    sums = np.zeros((chunks, p))
+    squares = np.zeros((chunks, p))
+    for chunk in numba.prange(chunks):
+        chunk_sums = sums[chunk]
+        chunk_squares = squares[chunk]
+        for i in range(chunk * CHUNK_ROWS, min(n, (chunk + 1) * CHUNK_ROWS)):
+            row = X[i]
+            for j in range(p):
+                value = row[j] - shift[j]
+                chunk_sums[j] += value
+                chunk_squares[j] += value * value
+    total_sums = np.zeros(p)
+    total_squares = np.zeros(p)
+    for chunk in range(chunks):
+        total_sums += sums[chunk]
+        total_squares += squares[chunk]
+    return total_sums, total_squares
+
+
+@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"})
+def _dot(a, b):  # pragma: no cover
+    total = 0.0
+    for i in range(a.size):
+        total += a[i] * b[i]
+    return total
 
 
 # Reassociation lets the compiler vectorise the dot product; X is finite (checked
 # by the first pass), and the rounding stays that of a dot product.
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz"})
-def score_products(X, constant, direction, offsets, inverse_scale, first, hermite, scores):  # pragma: no cover
+def score_products(X, mean, constant, direction, offsets, inverse_scale, first, hermite, scores):  # pragma: no cover
     """Fill ``scores`` with ``X d - constant - offsets`` and ``hermite`` with the normalized
-    Hermite rows of ``scores * inverse_scale``; return ``hermite[first:] @ X`` and the
-    scores' sum, sum of squares, minimum and maximum.
+    Hermite rows of ``scores * inverse_scale``; return ``hermite[first:] @ (X - mean)`` and
+    the scores' sum, sum of squares, minimum and maximum.
 
     ``offsets`` is empty when nothing is to be subtracted; X may be float32 or
     float64, and everything is summed in float64.
@@ -33,14 +214,18 @@ def score_products(X, constant, direction, offsets, inverse_scale, first, hermit
     chunks = (n + CHUNK_ROWS - 1) // CHUNK_ROWS
     partial = np.zeros((chunks, rows, p))
     roots = np.sqrt(np.arange(size).astype(np.float64))
-    values = np.empty((chunks, size))
     moments = np.zeros((chunks, 4))
+    row_sums = np.zeros((chunks, rows))
     for chunk in numba.prange(chunks):
+        # Everything written per frame is local to the chunk: neighbouring chunks on
+        # other threads would otherwise share its cache lines.
         total = partial[chunk]
-        value = values[chunk]
-        moment = moments[chunk]
-        moment[2] = np.inf
-        moment[3] = -np.inf
+        value = np.empty(size)
+        chunk_sums = np.zeros(rows)
+        score_sum = 0.0
+        score_squares = 0.0
+        low = np.inf
+        high = -np.inf
         for i in range(chunk * CHUNK_ROWS, min(n, (chunk + 1) * CHUNK_ROWS)):
             row = X[i]
             score = 0.0
@@ -50,10 +235,10 @@ def score_products(X, constant, direction, offsets, inverse_scale, first, hermit
             if offsets.size:
                 score -= offsets[i]
             scores[i] = score
-            moment[0] += score
-            moment[1] += score * score
-            moment[2] = min(moment[2], score)
-            moment[3] = max(moment[3], score)
+            score_sum += score
+            score_squares += score * score
+            low = min(low, score)
+            high = max(high, score)
             z = score * inverse_scale
             value[0] = 1.0
             if size > 1:
@@ -65,15 +250,140 @@ def score_products(X, constant, direction, offsets, inverse_scale, first, hermit
                 hermite[k, i] = value[k]
             for k in range(rows):
                 weight = value[first + k]
+                chunk_sums[k] += weight
                 out = total[k]
                 for j in range(p):
                     out[j] += weight * row[j]
+        moments[chunk, 0] = score_sum
+        moments[chunk, 1] = score_squares
+        moments[chunk, 2] = low
+        moments[chunk, 3] = high
+        row_sums[chunk] = chunk_sums
     product = np.zeros((rows, p))
+    sums = np.zeros(rows)
     summary = np.array([0.0, 0.0, np.inf, -np.inf])
     for chunk in range(chunks):
         product += partial[chunk]
+        sums += row_sums[chunk]
         summary[0] += moments[chunk, 0]
         summary[1] += moments[chunk, 1]
         summary[2] = min(summary[2], moments[chunk, 2])
         summary[3] = max(summary[3], moments[chunk, 3])
+    # F (X - mean) = F X - (F 1) mean^T: linear in X, so centring last loses little.
+    for k in range(rows):
+        product[k] -= sums[k] * mean
     return product, summary
+
+
+@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"}, error_model="numpy")
+def orthonormal_rows(Q):  # pragma: no cover
+    """Classical Gram-Schmidt with one reorthogonalisation of the rows of ``Q`` (m, n), in
+    place; returns the upper triangular ``T`` (m, m) with ``rows = T^T Q``.
+
+    A row dependent on the earlier ones leaves a diagonal of rounding size, or
+    zero and rows of NaN (checked by the caller).
+    """
+    m, n = Q.shape
+    T = np.zeros((m, m))
+    weights = np.empty(m)
+    for j in range(m):
+        vector = Q[j]
+        for _ in range(2 if j else 0):
+            for r in range(j):
+                weights[r] = _dot(Q[r], vector)
+                T[r, j] += weights[r]
+            for r in range(j):
+                row = Q[r]
+                weight = weights[r]
+                for i in range(n):
+                    vector[i] -= weight * row[i]
+        norm = np.sqrt(_dot(vector, vector))
+        T[j, j] = norm
+        inverse = 1.0 / norm
+        for i in range(n):
+            vector[i] *= inverse
+    return T
+
+
+@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"})
+def monomial_triangular(Q, scores, score_mean, score_std):  # pragma: no cover
+    """``T = Q P^T`` (upper triangle) for the monomial rows ``P = [1, z, ..., z**(m-1)]`` of
+    ``z = (scores - score_mean) / score_std``, for orthonormal rows ``Q`` (m, n) spanning them."""
+    m, n = Q.shape
+    T = np.zeros((m, m))
+    z = (scores - score_mean) / score_std
+    power = np.ones(n)
+    for j in range(m):
+        for r in range(j + 1):
+            T[r, j] = _dot(Q[r], power)
+        if j + 1 < m:
+            for i in range(n):
+                power[i] *= z[i]
+    return T
+
+
+@numba.njit(nogil=True, cache=True)
+def solve_upper(triangular, right, transposed):  # pragma: no cover
+    """``triangular^-1 @ right``, or ``triangular^-T @ right`` if ``transposed``, for an upper
+    triangular matrix, by substitution (right: (m, k))."""
+    size = triangular.shape[0]
+    out = np.empty_like(right)
+    for step in range(size):
+        i = step if transposed else size - 1 - step
+        row = right[i].copy()
+        if transposed:
+            for j in range(i):
+                row -= triangular[j, i] * out[j]
+        else:
+            for j in range(i + 1, size):
+                row -= triangular[i, j] * out[j]
+        out[i] = row / triangular[i, i]
+    return out
+
+
+@numba.njit(nogil=True, cache=True)
+def condition(matrix):  # pragma: no cover
+    """The 2-norm condition number of a small square matrix (ratio of its extreme singular values)."""
+    singular = np.linalg.svd(matrix)[1]
+    return singular[0] / singular[-1]
+
+
+@numba.njit(nogil=True, cache=True)
+def centred_columns(X, columns, mean, out):  # pragma: no cover
+    """Fill ``out`` (g, n_frames) with the columns ``X[:, columns] - mean[columns]`` as rows."""
+    for c in range(columns.size):
+        column = columns[c]
+        centre = mean[column]
+        row = out[c]
+        for i in range(row.size):
+            row[i] = X[i, column] - centre
+
+
+@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"}, error_model="numpy")
+def guide_scores(residual, direction, out):  # pragma: no cover
+    """Fill ``out`` with ``direction @ residual`` (residual as rows, (g, n)); return its mean,
+    standard deviation, minimum and maximum."""
+    g, n = residual.shape
+    out[:] = 0.0
+    for c in range(g):
+        weight = direction[c]
+        column = residual[c]
+        for i in range(n):
+            out[i] += weight * column[i]
+    score_mean = np.sum(out) / n
+    squares = 0.0
+    for i in range(n):
+        squares += (out[i] - score_mean) ** 2
+    return score_mean, np.sqrt(squares / n), np.min(out), np.max(out)
+
+
+@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"}, error_model="numpy")
+def power_rows(scores, score_mean, score_std, out):  # pragma: no cover
+    """Fill ``out`` (m, n) with ``[1, z, ..., z**(m-1)]`` of ``z = (scores - score_mean) / score_std``."""
+    m, n = out.shape
+    for i in range(n):
+        z = (scores[i] - score_mean) / score_std
+        power = 1.0
+        for j in range(m):
+            out[j, i] = power
+            power *= z
