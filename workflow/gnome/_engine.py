@@ -575,27 +575,39 @@ def _fit_linear_covariance(X, guides, n_components, label):
     root = np.sqrt(n)
     for k in range(n_components):
         columns = None if plain else guides[k]
-        block = cross if plain else cross[np.ix_(columns, columns)]
-        if float(np.trace(block)) <= floor:
-            raise _no_variance_error(label(k), columns)
         if plain:
             # Deflating C by its top eigenpair leaves the others: the next direction
-            # is the next eigenvector, so one decomposition gives them all.
+            # is the next eigenvector, so one decomposition gives them all, and C is
+            # never updated: C_k d = C d - sum_{j<k} slope_j (slope_j . d).
             if k == 0:
-                eigenvectors = _top_eigenvectors(cross, n_components)
-            direction = _fix_sign(eigenvectors[:, k])
+                eigenvectors = [_fix_sign(vector) for vector in _top_eigenvectors(cross, n_components).T]
+                products = cross @ np.column_stack(eigenvectors)
+                slopes = np.empty((n_components, p))
+            if left <= floor:
+                raise _no_variance_error(label(k), columns)
+            direction = eigenvectors[k]
+            along = products[:, k] - slopes[:k].T @ (slopes[:k] @ direction)
+            score_squares = float(direction @ along)
         else:
+            block = cross[np.ix_(columns, columns)]
+            if float(np.trace(block)) <= floor:
+                raise _no_variance_error(label(k), columns)
             direction = _top_eigenvector(block)
-        along = cross @ direction if plain else cross[:, columns] @ direction
-        score_squares = float(direction @ (along if plain else along[columns]))
+            along = cross[:, columns] @ direction
+            score_squares = float(direction @ along[columns])
         score_std = np.sqrt(score_squares / n)
         if score_std <= np.sqrt(floor / n):
             raise ValueError(f"component {label(k)}: its score has no variance")
         # Basis [1, z] with z = s / std is orthogonal with norms sqrt(n): Q = P / sqrt(n), T = sqrt(n) I.
         slope = along / (score_std * root)
-        coefficients.append(np.vstack([np.zeros(p), slope / root]))
+        coefficient = np.zeros((2, p))
+        coefficient[1] = slope / root
+        coefficients.append(coefficient)
         left -= float(slope @ slope)
-        cross -= np.outer(slope, slope)
+        if plain:
+            slopes[k] = slope
+        else:
+            cross -= np.outer(slope, slope)
         directions.append(direction)
         stats[:2, k] = 0.0, score_std
         remaining[k] = left
