@@ -59,7 +59,12 @@ def guides_for(n_vars):
 
 
 def measure(fit, X, repeats):
-    """Median wall time of ``fit(X)`` and its peak traced allocation as a multiple of X.nbytes."""
+    """Median wall time of ``fit(X)`` and its peak traced allocation as a multiple of X.nbytes.
+
+    Repeated timings follow one untimed run, which loads code and wakes the BLAS threads.
+    """
+    if repeats > 1:
+        fit(X)
     times = []
     for _ in range(repeats):
         gc.collect()

@@ -7,7 +7,7 @@ import pytest
 from oracle import naive_fit
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from gnome import Model, _engine
+from gnome import Model, _engine, _kernels
 
 
 def marker_like(n_frames=600, n_vars=15, seed=0, offset=1600.0):
@@ -80,6 +80,46 @@ def test_linear_transform_of_correlated_guides_is_the_sequential_encoding():
         residual = residual - model._basis(score, k) @ model.coefficients_[k]
 
 
+@pytest.mark.parametrize("degree", [2, 3, 5])
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_the_in_cache_and_streaming_polynomial_passes_equal_the_naive_algorithm(monkeypatch, degree, dtype):
+    X = marker_like(seed=60 + degree).astype(dtype)
+    assert X.nbytes <= _engine.IN_CACHE_BYTES
+    in_cache = Model(4, degree=degree).fit(X)
+    # A limit of 0 sends this small X through the fused loop meant for X read from memory.
+    monkeypatch.setattr(_engine, "IN_CACHE_BYTES", 0)
+    streamed = Model(4, degree=degree).fit(X)
+    for model in (in_cache, streamed):
+        assert_matches_oracle(model, X)
+    np.testing.assert_allclose(streamed.variance_explained_, in_cache.variance_explained_, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "degree,guided,solver",
+    [(1, False, "auto"), (3, False, "auto"), (1, True, "auto"), (3, True, "auto"), (3, False, "passes")],
+)
+def test_strided_and_fortran_ordered_input_gives_the_model_of_its_contiguous_copy(degree, guided, solver):
+    # The compiled passes hand C-ordered blocks straight to BLAS and copy all others first.
+    wide = marker_like(n_frames=700, n_vars=30, seed=61)
+    guides = [[0, 1, 2], [3, 4, 5]] if guided else None
+    expected = Model(2, degree=degree, guides=guides, solver=solver).fit(np.ascontiguousarray(wide[:, ::2]))
+    for X in (wide[:, ::2], np.asfortranarray(wide[:, ::2])):
+        assert not X.flags.c_contiguous
+        model = Model(2, degree=degree, guides=guides, solver=solver).fit(X)
+        np.testing.assert_allclose(model.variance_explained_, expected.variance_explained_, rtol=1e-12)
+        np.testing.assert_allclose(model.score_max_, expected.score_max_, rtol=1e-10)
+        for ours, theirs in zip(model.coefficients_, expected.coefficients_):
+            np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-11 * np.abs(theirs).max())
+
+
+@pytest.mark.parametrize("solver", ["covariance", "passes"])
+def test_a_plain_score_with_too_few_distinct_values_is_refused(solver):
+    rng = np.random.default_rng(62)
+    X = np.outer(np.repeat([0.0, 1.0], 50), rng.normal(size=5)) + 1600.0
+    with pytest.raises(ValueError, match="component 1: its score takes fewer than 4 distinct values"):
+        Model(1, degree=3, solver=solver).fit(X)
+
+
 def compile_kernels(dtype):
     """Fit once so the compiled loops exist before memory is traced: compiling is not a fit's memory."""
     X = marker_like(n_frames=50, n_vars=6).astype(dtype)
@@ -130,10 +170,12 @@ def test_fits_are_deterministic_to_the_byte(degree, guided, solver):
         assert a.tobytes() == b.tobytes()
 
 
-@pytest.mark.parametrize("degree,guided", [(1, False), (3, False), (3, True)])
-def test_fits_are_the_same_to_the_byte_on_one_thread_or_two(degree, guided):
+@pytest.mark.parametrize("degree,guided,streamed", [(1, False, False), (3, False, False), (3, False, True), (3, True, False)])
+def test_fits_are_the_same_to_the_byte_on_one_thread_or_two(monkeypatch, degree, guided, streamed):
     # Blocks and chunks are summed in a fixed order, so Slurm jobs given one core
     # write the same files as a workstation.
+    if streamed:
+        monkeypatch.setattr(_engine, "IN_CACHE_BYTES", 0)
     X = marker_like(n_frames=20000, n_vars=60, seed=41)
     guides = [np.arange(3 * k, 3 * k + 9) for k in range(3)] if guided else None
     with threadpool_limits(limits=2, user_api="blas"):
@@ -142,7 +184,8 @@ def test_fits_are_the_same_to_the_byte_on_one_thread_or_two(degree, guided):
         two = Model(3, degree=degree, guides=guides).fit(X)
     with threadpool_limits(limits=1, user_api="blas"):
         one = Model(3, degree=degree, guides=guides).fit(X)
-    assert _engine.block_rows(X, _engine.LARGE_BLOCK_VALUES) * _engine.LANES < X.shape[0]
+    # Both lanes and several chunks of the compiled loops have work.
+    assert _engine._lane_rows(X, buffered=False) < X.shape[0] > 4 * _kernels.CHUNK_ROWS
     assert two.variance_explained_.tobytes() == one.variance_explained_.tobytes()
     assert two.score_max_.tobytes() == one.score_max_.tobytes()
     for a, b in zip(two.coefficients_ + two.directions_, one.coefficients_ + one.directions_):

@@ -40,12 +40,13 @@ converted to float64, so coordinates far from the origin lose nothing to
 cancellation, float32 input is neither upcast whole nor copied, and the large
 buffers are one block per lane and a few rows of n_frames values per component.
 
-Threads: a pass splits its blocks between two lanes, each summing its own in a
-fixed order, so every number is the same on one core or many.  During a fit
-(except with the Lanczos solver) BLAS runs on one thread and the lanes run at
-once: one lane centres its next block while the other multiplies, which one
-multi-threaded BLAS call per block cannot do.  The plain polynomial pass is a
-compiled loop (:mod:`gnome._kernels`) that reads each frame once.
+Threads: the passes are compiled loops (:mod:`gnome._kernels`) that split
+their blocks between two lanes, each summing its own in a fixed order, so
+every number is the same on one core or many.  During a fit BLAS runs on one
+thread and the lanes run at once on numba's threads, each calling BLAS for its
+blocks: one lane centres its next block while the other multiplies, which one
+multi-threaded BLAS call per block cannot do, and no Python thread has to be
+woken.  The Lanczos solver's passes are numpy products on every BLAS thread.
 """
 
 from __future__ import annotations
@@ -69,6 +70,9 @@ BLOCK_VALUES = 1 << 18
 # the size, and each block is read from memory once all the same.
 LARGE_BLOCK_VALUES = 1 << 20
 MIN_BLOCK_ROWS = 64
+# Up to this size X stays in cache between passes, and the plain polynomial pass
+# multiplies its chunks with BLAS after forming their scores (else it fuses both).
+IN_CACHE_BYTES = 32 << 20
 # A block buffer holds at most 1/MAX_BLOCK_SHARE of X's bytes, so small inputs
 # still stream; the first pass, which runs before any other large array
 # exists, may take 1/FIRST_PASS_SHARE.
@@ -231,11 +235,6 @@ def _solve_upper(triangular, right):
     return _compiled().solve_upper(triangular, np.ascontiguousarray(right, dtype=np.float64), False)
 
 
-def _solve_upper_transposed(triangular, right):
-    """``triangular^-T @ right`` for an upper triangular matrix, by forward substitution."""
-    return _compiled().solve_upper(triangular, np.ascontiguousarray(right, dtype=np.float64), True)
-
-
 def _orthonormal_rows(rows, out=None):
     """Thin QR of ``rows.T`` (rows: shape (m, n)): ``Q`` (m, n) with orthonormal rows and
     upper triangular ``T`` (m, m) with ``rows = T^T Q``, i.e. ``rows.T = Q.T T``.
@@ -263,12 +262,6 @@ def _power_rows(z, degree, out=None):
     for j in range(2, degree + 1):
         np.multiply(rows[j - 1], z, out=rows[j])
     return rows
-
-
-def _monomial_triangular(Q, scores, score_mean, score_std):
-    """``T = Q P^T`` (upper triangular) for the monomial rows ``P = [1, z, ..., z**degree]`` of the
-    standardized score ``z = (scores - score_mean) / score_std``, for orthonormal rows ``Q`` spanning them."""
-    return _compiled().monomial_triangular(Q, scores, score_mean, score_std)
 
 
 def _is_full_rank(triangular):
@@ -359,8 +352,12 @@ def _project_pass(X, mean, Q):
     the rounding error grows with |mean| / spread, not with its square.
     """
     rows = _lane_rows(X, buffered=_needs_copy(X))
-    Q = np.ascontiguousarray(Q, dtype=np.float64)
-    product = _compiled(blas=True).project_rows(X, Q, rows, LANES, _needs_copy(X))
+    if _lanes.threads is None:
+        # Outside a fit (the Lanczos solver) numpy's BLAS keeps its threads for each block.
+        product = sum(Q[:, start : start + len(block)] @ block for start, block in blocks(X, rows))
+    else:
+        Q = np.ascontiguousarray(Q, dtype=np.float64)
+        product = _compiled(blas=True).project_rows(X, Q, rows, LANES, _needs_copy(X))
     product -= np.outer(Q.sum(axis=1), mean)
     return product
 
@@ -370,7 +367,11 @@ def _times_pass(X, mean, W):
     rows_of_w = np.ascontiguousarray(W.T, dtype=np.float64)
     out = np.empty((W.shape[1], X.shape[0]))
     rows = _lane_rows(X, buffered=_needs_copy(X))
-    _compiled(blas=True).times_rows(X, rows_of_w, rows, LANES, _needs_copy(X), out)
+    if _lanes.threads is None:
+        for start, block in blocks(X, rows):
+            np.matmul(rows_of_w, block.T, out=out[:, start : start + len(block)])
+    else:
+        _compiled(blas=True).times_rows(X, rows_of_w, rows, LANES, _needs_copy(X), out)
     out -= (mean @ W)[:, None]
     return out.T
 
@@ -389,9 +390,11 @@ def _score_pass(X, mean, direction, offsets, scale, degree, first, hermite):
     scores = np.empty(X.shape[0])
     constant = float(mean @ direction)
     empty = np.empty(0)
-    product, summary = _compiled().score_products(
-        X, mean, constant, direction, empty if offsets is None else offsets, 1.0 / scale, first, hermite, scores
-    )
+    arguments = (X, mean, constant, direction, empty if offsets is None else offsets, 1.0 / scale, first, hermite, scores)
+    if X.nbytes <= IN_CACHE_BYTES:
+        product, summary = _compiled(blas=True).score_products_in_cache(*arguments, _needs_copy(X))
+    else:
+        product, summary = _compiled().score_products(*arguments)
     return scores, product, summary
 
 
@@ -665,19 +668,17 @@ def _fit_plain(X, n_components, degree, covariance, label):
             basis_residual[1] = along / scale
         basis_residual[first:] = residual.remove_fitted(product, hermite[first:])
         del product
-        # Q from the QR of the Hermite rows F = T_F^T Q, in place; then P = T^T Q with T = Q P^T.
-        Q, hermite_triangular = _orthonormal_rows(hermite, out=hermite)
-        if not np.all(np.isfinite(hermite_triangular)) or not _is_full_rank(hermite_triangular):
+        # Q from the QR of the Hermite rows F = T_F^T Q, in place; then P = T^T Q with T = Q P^T,
+        # and Q R = T_F^-T F R unless cond(T_F) is too large for it.
+        status, triangular, projection, coefficient = _compiled().basis_regression(
+            hermite, scores, score_mean, score_std, basis_residual, BASIS_CONDITION_LIMIT, RANK_TOLERANCE
+        )
+        if status == 1:
             raise _rank_error(label(k), degree)
-        triangular = _monomial_triangular(Q, scores, score_mean, score_std)
-        if not _is_full_rank(triangular):
-            raise _rank_error(label(k), degree)
-        if _compiled().condition(hermite_triangular) <= BASIS_CONDITION_LIMIT:
-            # Q R = T_F^-T F R.
-            projection = _solve_upper_transposed(hermite_triangular, basis_residual)
-        else:
-            projection = residual.project(Q)
-        coefficients.append(_solve_upper(triangular, projection))
+        if status == 2:
+            projection = residual.project(hermite)
+            coefficient = _solve_upper(triangular, projection)
+        coefficients.append(coefficient)
         left -= float(np.einsum("ij,ij->", projection, projection))
         if cross is not None:
             cross -= projection.T @ projection

@@ -1,19 +1,28 @@
-"""Compiled loops of the fitting engine, where numpy would read the data more than once or
-spend more time dispatching small operations than computing them.
+"""Compiled loops of the fitting engine, where numpy would read the data more than once,
+hand blocks to Python threads, or spend more time dispatching small operations than
+computing them.
+
+Passes over X:
 
 - :func:`shifted_moments`: the column sums and sums of squares of X about a
   frame, from one read (numpy needs a centred copy of each block first).
-- :func:`covariance_moments`: the same sums and the cross-products, by blocks
-  centred in a buffer and multiplied by BLAS, on threads that need no Python.
-- :func:`score_products`: a plain polynomial component's score and the
-  products of its polynomials with X, from one read of each frame (numpy needs
-  a matrix-vector product and a matrix product per block).
-- :func:`orthonormal_rows` and :func:`monomial_triangular`: the thin QR of a
-  score's few basis rows, a few dozen short loops that cost numpy a call each.
+- :func:`covariance_moments`, :func:`project_rows`, :func:`times_rows`: the
+  covariance (dsyrk per centred block) and products with a few rows or columns
+  (dgemm per block), the blocks dealt to two lanes on numba's threads.
+- :func:`score_products` and :func:`score_products_in_cache`: a plain
+  polynomial component's score and the products of its polynomials with X,
+  fused frame by frame for X read from memory, or by chunks multiplied with
+  dgemm for X that stays in cache.
 
-Passes over X cut the frames into chunks of CHUNK_ROWS (or blocks dealt to
-lanes), each summed on its own and added in order, so the result does not
-depend on the number of threads.
+Per component, a few dozen short loops that would cost numpy a call each:
+:func:`centred_columns` and :func:`guide_scores` for a guide,
+:func:`power_rows`, :func:`orthonormal_rows`, :func:`monomial_triangular` and
+:func:`basis_regression` for the polynomial basis of a score and its least
+squares.
+
+Passes cut the frames into fixed chunks (or blocks dealt to lanes, block i to
+lane i % lanes), each summed on its own and added in order, so the result does
+not depend on the number of threads.  BLAS is scipy's, called by symbol.
 """
 
 from __future__ import annotations
@@ -143,7 +152,8 @@ def covariance_moments(X, shift, rows, lanes):  # pragma: no cover
     cross = np.zeros((lanes, p, p))
     for lane in numba.prange(lanes):
         buffer = np.empty((rows, p))
-        lane_sums = sums[lane]
+        # Local, so that the lanes' sums share no cache line.
+        lane_sums = np.zeros(p)
         for block in range(lane, blocks, lanes):
             start = block * rows
             size = min(n, start + rows) - start
@@ -154,6 +164,7 @@ def covariance_moments(X, shift, rows, lanes):  # pragma: no cover
                     out[j] = row[j] - shift[j]
                     lane_sums[j] += out[j]
             _add_cross_products(buffer, size, cross[lane])
+        sums[lane] = lane_sums
     total_sums = np.zeros(p)
     total = np.zeros((p, p))
     for lane in range(lanes):
@@ -173,14 +184,17 @@ def shifted_moments(X, shift):  # pragma: no cover
     sums = np.zeros((chunks, p))
     squares = np.zeros((chunks, p))
     for chunk in numba.prange(chunks):
-        chunk_sums = sums[chunk]
-        chunk_squares = squares[chunk]
+        # Local, so that chunks on different threads share no cache line.
+        chunk_sums = np.zeros(p)
+        chunk_squares = np.zeros(p)
         for i in range(chunk * CHUNK_ROWS, min(n, (chunk + 1) * CHUNK_ROWS)):
             row = X[i]
             for j in range(p):
                 value = row[j] - shift[j]
                 chunk_sums[j] += value
                 chunk_squares[j] += value * value
+        sums[chunk] = chunk_sums
+        squares[chunk] = chunk_squares
     total_sums = np.zeros(p)
     total_squares = np.zeros(p)
     for chunk in range(chunks):
@@ -275,6 +289,94 @@ def score_products(X, mean, constant, direction, offsets, inverse_scale, first, 
     return product, summary
 
 
+@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"})
+def _sum(values):  # pragma: no cover
+    total = 0.0
+    for value in values:
+        total += value
+    return total
+
+
+# Chunks of the in-cache variant hold about this many values (256 KiB), so that a
+# chunk read for its scores is still in L2 when BLAS multiplies it.
+CACHED_CHUNK_VALUES = 1 << 15
+
+
+@numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz"})
+def score_products_in_cache(X, mean, constant, direction, offsets, inverse_scale, first, hermite, scores, copy):  # pragma: no cover
+    """:func:`score_products` for an X that stays in cache from one pass to the next.
+
+    Each chunk is read twice: once for its scores and Hermite rows, then by
+    dgemm for their products, which costs less than the fused loop's per-frame
+    updates when the chunk comes from cache rather than memory.  ``copy``
+    converts each chunk to float64 for dgemm (float32 or strided X).
+    """
+    n, p = X.shape
+    size = hermite.shape[0]
+    rows = size - first
+    chunk_rows = max(64, CACHED_CHUNK_VALUES // p)
+    chunks = (n + chunk_rows - 1) // chunk_rows
+    partial = np.zeros((chunks, rows, p))
+    roots = np.sqrt(np.arange(size).astype(np.float64))
+    moments = np.zeros((chunks, 4))
+    for chunk in numba.prange(chunks):
+        start = chunk * chunk_rows
+        stop = min(n, start + chunk_rows)
+        buffer = np.empty((chunk_rows if copy else 0, p))
+        score_sum = 0.0
+        score_squares = 0.0
+        low = np.inf
+        high = -np.inf
+        for i in range(start, stop):
+            row = X[i]
+            score = 0.0
+            for j in range(p):
+                score += row[j] * direction[j]
+            if copy:
+                out = buffer[i - start]
+                for j in range(p):
+                    out[j] = row[j]
+            score -= constant
+            if offsets.size:
+                score -= offsets[i]
+            scores[i] = score
+            score_sum += score
+            score_squares += score * score
+            low = min(low, score)
+            high = max(high, score)
+            z = score * inverse_scale
+            previous = 1.0
+            current = z
+            hermite[0, i] = 1.0
+            if size > 1:
+                hermite[1, i] = z
+            for k in range(1, size - 1):
+                following = (z * current - roots[k] * previous) / roots[k + 1]
+                hermite[k + 1, i] = following
+                previous = current
+                current = following
+        moments[chunk, 0] = score_sum
+        moments[chunk, 1] = score_squares
+        moments[chunk, 2] = low
+        moments[chunk, 3] = high
+        # In Fortran order: partial^T (p x rows) = B^T (p x count) F_chunk^T (count x rows).
+        if copy:
+            _multiply(False, False, p, rows, stop - start, buffer, p, hermite[first:, start:], n, 0.0, partial[chunk], p)
+        else:
+            _multiply(False, False, p, rows, stop - start, X[start:], p, hermite[first:, start:], n, 0.0, partial[chunk], p)
+    product = np.zeros((rows, p))
+    summary = np.array([0.0, 0.0, np.inf, -np.inf])
+    for chunk in range(chunks):
+        product += partial[chunk]
+        summary[0] += moments[chunk, 0]
+        summary[1] += moments[chunk, 1]
+        summary[2] = min(summary[2], moments[chunk, 2])
+        summary[3] = max(summary[3], moments[chunk, 3])
+    for k in range(rows):
+        product[k] -= _sum(hermite[first + k]) * mean
+    return product, summary
+
+
 @numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"}, error_model="numpy")
 def orthonormal_rows(Q):  # pragma: no cover
     """Classical Gram-Schmidt with one reorthogonalisation of the rows of ``Q`` (m, n), in
@@ -346,6 +448,36 @@ def condition(matrix):  # pragma: no cover
     """The 2-norm condition number of a small square matrix (ratio of its extreme singular values)."""
     singular = np.linalg.svd(matrix)[1]
     return singular[0] / singular[-1]
+
+
+@numba.njit(nogil=True, cache=True)
+def _is_full_rank(triangular, tolerance):  # pragma: no cover
+    diagonal = np.abs(np.diag(triangular))
+    return np.all(np.isfinite(triangular)) and np.all(diagonal > tolerance * diagonal.max())
+
+
+@numba.njit(nogil=True, cache=True)
+def basis_regression(hermite, scores, score_mean, score_std, basis_residual, limit, tolerance):  # pragma: no cover
+    """The least squares of a plain polynomial component after its pass, in one call.
+
+    ``hermite`` holds the pass's Hermite rows F (replaced by their orthonormal
+    rows Q, F = T_F^T Q) and ``basis_residual`` their products with the residual,
+    F R.  Returns a status, T (Q P^T for the monomial rows P of the standardized
+    score), the projection Q R = T_F^-T F R and the coefficients T^-1 Q R.
+    Status 1: the basis is rank deficient; 2: cond(T_F) exceeds ``limit``, so
+    Q R must come from a second pass (projection and coefficients are zeros).
+    """
+    hermite_triangular = orthonormal_rows(hermite)
+    empty = np.zeros_like(basis_residual)
+    if not _is_full_rank(hermite_triangular, tolerance):
+        return 1, hermite_triangular, empty, empty
+    triangular = monomial_triangular(hermite, scores, score_mean, score_std)
+    if not _is_full_rank(triangular, tolerance):
+        return 1, triangular, empty, empty
+    if condition(hermite_triangular) > limit:
+        return 2, triangular, empty, empty
+    projection = solve_upper(hermite_triangular, basis_residual, True)
+    return 0, triangular, projection, solve_upper(triangular, projection, False)
 
 
 @numba.njit(nogil=True, cache=True)
