@@ -1,6 +1,7 @@
 """Fit time and memory of the four models against scikit-learn's PCA, measured side by side.
 
-For each size it prints the median fit time (of --repeats runs) of plain-linear,
+For each size it prints the median fit time (of --repeats rounds, in which every fit
+runs once in turn, after one untimed round) of plain-linear,
 guided-linear, plain-cubic and guided-cubic (6 components) as a ratio to
 ``sklearn.decomposition.PCA(n_components=6, svd_solver="covariance_eigh").fit(X)``
 timed in the same run, and the peak memory each fit allocates beyond X, as a
@@ -32,6 +33,9 @@ from gnome import Model
 SIZES = ["5743x81", "50000x150", "200000x300", "1000000x300", "20000x15000"]
 DENSE_VARS = 5000
 N_COMPONENTS = 6
+# OpenBLAS's idle threads spin for about 0.1 s after a call (OPENBLAS_THREAD_TIMEOUT),
+# numba's OpenMP threads for less: a fit that starts sooner shares the cores with them.
+PAUSE = 0.2
 
 
 def make_data(n_frames, n_vars, dtype, seed=0):
@@ -58,25 +62,34 @@ def guides_for(n_vars):
     return [np.sort((markers[k][:, None] * 3 + np.arange(3)).ravel()) for k in range(N_COMPONENTS)]
 
 
-def measure(fit, X, repeats):
-    """Median wall time of ``fit(X)`` and its peak traced allocation as a multiple of X.nbytes.
+def median_times(fits, X, repeats):
+    """Median wall time of each ``fit(X)`` over ``repeats`` rounds.
 
-    Repeated timings follow one untimed run, which loads code and wakes the BLAS threads.
+    Each round runs every fit once, in turn, so that a machine that speeds up or
+    slows down during the run changes all of them alike; repeated timings
+    follow one untimed round, which loads code.  Each fit starts PAUSE seconds
+    after the previous one, when no library's idle threads still spin from it.
     """
-    if repeats > 1:
-        fit(X)
-    times = []
-    for _ in range(repeats):
-        gc.collect()
-        start = time.perf_counter()
-        fit(X)
-        times.append(time.perf_counter() - start)
+    times = {name: [] for name in fits}
+    for round_ in range(repeats + (repeats > 1)):
+        for name, fit in fits.items():
+            gc.collect()
+            time.sleep(PAUSE)
+            start = time.perf_counter()
+            fit(X)
+            if round_ or repeats == 1:
+                times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(values) for name, values in times.items()}
+
+
+def peak_memory(fit, X):
+    """Peak traced allocation of ``fit(X)`` (numpy's included) as a multiple of X.nbytes."""
     gc.collect()
     tracemalloc.start()
     fit(X)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return statistics.median(times), peak / X.nbytes
+    return peak / X.nbytes
 
 
 def main():
@@ -99,31 +112,31 @@ def main():
         X = make_data(n_frames, n_vars, np.dtype(args.dtype))
         dense = n_vars > DENSE_VARS
         repeats = 1 if dense else args.repeats
-        reference = None
+        guides = guides_for(n_vars)
+        fits = {}
         if not dense or args.dense_reference:
-            reference, reference_memory = measure(
-                lambda data: PCA(n_components=N_COMPONENTS, svd_solver="covariance_eigh").fit(data), X, repeats
-            )
-            print(f"{size:>13} {'sklearn PCA':>14} {reference:9.3f} {1.0:10.2f} {reference_memory:11.2f}")
+            fits["sklearn PCA"] = lambda data: PCA(n_components=N_COMPONENTS, svd_solver="covariance_eigh").fit(data)
             # One read of X from memory (a matrix-vector product): a polynomial component costs
             # at least one, as does the range of the linear scores.
             vector = np.ones(n_vars, dtype=X.dtype)
-            one_pass, _ = measure(lambda data: data @ vector, X, repeats)
-            print(f"{size:>13} {'one pass (X@v)':>14} {one_pass:9.3f} {one_pass / reference:10.2f} {'-':>11}")
-        guides = guides_for(n_vars)
+            fits["one pass (X@v)"] = lambda data: data @ vector
         for name, degree, guided in [
             ("plain-linear", 1, False),
             ("guided-linear", 1, True),
             ("plain-cubic", 3, False),
             ("guided-cubic", 3, True),
         ]:
-            model = lambda: Model(N_COMPONENTS, degree=degree, guides=guides if guided else None)  # noqa: E731
-            seconds, memory = measure(lambda data: model().fit(data), X, repeats)
-            ratio = f"{seconds / reference:10.2f}" if reference else f"{'-':>10}"
-            print(f"{size:>13} {name:>14} {seconds:9.3f} {ratio} {memory:11.2f}", flush=True)
+            fits[name] = lambda data, degree=degree, guided=guided: Model(
+                N_COMPONENTS, degree=degree, guides=guides if guided else None
+            ).fit(data)
+        seconds = median_times(fits, X, repeats)
+        reference = seconds.get("sklearn PCA")
+        for name, fit in fits.items():
+            ratio = f"{seconds[name] / reference:10.2f}" if reference else f"{'-':>10}"
+            memory = "-" if name == "one pass (X@v)" else f"{peak_memory(fit, X):.2f}"
+            print(f"{size:>13} {name:>14} {seconds[name]:9.3f} {ratio} {memory:>11}", flush=True)
         del X
         gc.collect()
-
 
 if __name__ == "__main__":
     main()
