@@ -73,6 +73,8 @@ MIN_BLOCK_ROWS = 64
 # Up to this size X stays in cache between passes, and the plain polynomial pass
 # multiplies its chunks with BLAS after forming their scores (else it fuses both).
 IN_CACHE_BYTES = 32 << 20
+# Its chunks hold at most this many values (256 KiB).
+CACHED_CHUNK_VALUES = 1 << 15
 # A block buffer holds at most 1/MAX_BLOCK_SHARE of X's bytes, so small inputs
 # still stream; the first pass, which runs before any other large array
 # exists, may take 1/FIRST_PASS_SHARE.
@@ -176,10 +178,11 @@ def _compiled(*, blas=False):
     return _kernels
 
 
-def _lane_rows(X, values=LARGE_BLOCK_VALUES, **options):
+def _lane_rows(X, values=LARGE_BLOCK_VALUES, *, buffered=True, share=MAX_BLOCK_SHARE * LANES):
     """Rows of the blocks of a pass split between the lanes: no more than a lane's share of the
-    frames, so that both lanes have work."""
-    return max(1, min(block_rows(X, values, **options), -(-X.shape[0] // LANES)))
+    frames, so that both lanes have work; the buffers of all lanes (``buffered``) take at most
+    LANES/share of X's bytes."""
+    return max(1, min(block_rows(X, values, buffered=buffered, share=share), -(-X.shape[0] // LANES)))
 
 
 def _needs_copy(X):
@@ -339,8 +342,8 @@ def _covariance_pass(X, shift):
 
 def _subtract_product(out, left, rows):
     """``out -= left @ rows`` in blocks of frames (columns of ``out``), so the product never
-    takes a copy of ``out``."""
-    size = max(MIN_BLOCK_ROWS, BLOCK_VALUES // max(out.shape[0], 1))
+    takes more than 1/MAX_BLOCK_SHARE of the size of ``out``."""
+    size = max(MIN_BLOCK_ROWS, min(BLOCK_VALUES // max(out.shape[0], 1), -(-out.shape[1] // MAX_BLOCK_SHARE)))
     for start in range(0, out.shape[1], size):
         out[:, start : start + size] -= left @ rows[:, start : start + size]
 
@@ -392,7 +395,9 @@ def _score_pass(X, mean, direction, offsets, scale, degree, first, hermite):
     empty = np.empty(0)
     arguments = (X, mean, constant, direction, empty if offsets is None else offsets, 1.0 / scale, first, hermite, scores)
     if X.nbytes <= IN_CACHE_BYTES:
-        product, summary = _compiled(blas=True).score_products_in_cache(*arguments, _needs_copy(X))
+        # A chunk read for its scores is still in L2 when BLAS multiplies it.
+        chunk_rows = block_rows(X, CACHED_CHUNK_VALUES, share=MAX_BLOCK_SHARE * LANES)
+        product, summary = _compiled(blas=True).score_products_in_cache(*arguments, chunk_rows, _needs_copy(X))
     else:
         product, summary = _compiled().score_products(*arguments)
     return scores, product, summary

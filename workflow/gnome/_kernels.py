@@ -297,24 +297,19 @@ def _sum(values):  # pragma: no cover
     return total
 
 
-# Chunks of the in-cache variant hold about this many values (256 KiB), so that a
-# chunk read for its scores is still in L2 when BLAS multiplies it.
-CACHED_CHUNK_VALUES = 1 << 15
-
-
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz"})
-def score_products_in_cache(X, mean, constant, direction, offsets, inverse_scale, first, hermite, scores, copy):  # pragma: no cover
+def score_products_in_cache(X, mean, constant, direction, offsets, inverse_scale, first, hermite, scores, chunk_rows, copy):  # pragma: no cover
     """:func:`score_products` for an X that stays in cache from one pass to the next.
 
     Each chunk is read twice: once for its scores and Hermite rows, then by
     dgemm for their products, which costs less than the fused loop's per-frame
-    updates when the chunk comes from cache rather than memory.  ``copy``
-    converts each chunk to float64 for dgemm (float32 or strided X).
+    updates when the chunk comes from cache rather than memory.  Chunks have
+    ``chunk_rows`` frames; ``copy`` converts each to float64 for dgemm (float32
+    or strided X).
     """
     n, p = X.shape
     size = hermite.shape[0]
     rows = size - first
-    chunk_rows = max(64, CACHED_CHUNK_VALUES // p)
     chunks = (n + chunk_rows - 1) // chunk_rows
     partial = np.zeros((chunks, rows, p))
     roots = np.sqrt(np.arange(size).astype(np.float64))
