@@ -211,9 +211,28 @@ def _dot(a, b):  # pragma: no cover
     return total
 
 
-# Reassociation lets the compiler vectorise the dot product; X is finite (checked
-# by the first pass), and the rounding stays that of a dot product.
-@numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz"})
+@numba.njit(nogil=True, cache=True)
+def _hermite_values(z, roots, value):  # pragma: no cover
+    """Fill ``value`` with the normalized Hermite polynomials h_0 .. h_(size-1) of z:
+    h_0 = 1, h_1 = z, h_{k+1} = (z h_k - sqrt(k) h_{k-1}) / sqrt(k + 1)."""
+    size = value.size
+    value[0] = 1.0
+    if size > 1:
+        value[1] = z
+    for k in range(1, size - 1):
+        value[k + 1] = (z * value[k] - roots[k] * value[k - 1]) / roots[k + 1]
+
+
+# Frames are taken four at a time: their dot products share the loads of the
+# direction, and each accumulator of the products is loaded and stored once per
+# four frames instead of once per frame.
+FRAMES_AT_ONCE = 4
+
+
+# Reassociation lets the compiler vectorise the dot products and contraction fuse
+# their multiplications and additions; X is finite (checked by the first pass),
+# and the rounding stays that of a dot product.
+@numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz", "contract"})
 def score_products(X, mean, constant, direction, offsets, inverse_scale, first, hermite, scores):  # pragma: no cover
     """Fill ``scores`` with ``X d - constant - offsets`` and ``hermite`` with the normalized
     Hermite rows of ``scores * inverse_scale``; return ``hermite[first:] @ (X - mean)`` and
@@ -234,40 +253,64 @@ def score_products(X, mean, constant, direction, offsets, inverse_scale, first, 
         # Everything written per frame is local to the chunk: neighbouring chunks on
         # other threads would otherwise share its cache lines.
         total = partial[chunk]
-        value = np.empty(size)
+        values = np.empty((FRAMES_AT_ONCE, size))
+        dots = np.empty(FRAMES_AT_ONCE)
         chunk_sums = np.zeros(rows)
         score_sum = 0.0
         score_squares = 0.0
         low = np.inf
         high = -np.inf
-        for i in range(chunk * CHUNK_ROWS, min(n, (chunk + 1) * CHUNK_ROWS)):
-            row = X[i]
-            score = 0.0
-            for j in range(p):
-                score += row[j] * direction[j]
-            score -= constant
-            if offsets.size:
-                score -= offsets[i]
-            scores[i] = score
-            score_sum += score
-            score_squares += score * score
-            low = min(low, score)
-            high = max(high, score)
-            z = score * inverse_scale
-            value[0] = 1.0
-            if size > 1:
-                value[1] = z
-            # h_0 = 1, h_1 = z, h_{k+1} = (z h_k - sqrt(k) h_{k-1}) / sqrt(k + 1)
-            for k in range(1, size - 1):
-                value[k + 1] = (z * value[k] - roots[k] * value[k - 1]) / roots[k + 1]
-            for k in range(size):
-                hermite[k, i] = value[k]
-            for k in range(rows):
-                weight = value[first + k]
-                chunk_sums[k] += weight
-                out = total[k]
+        stop = min(n, (chunk + 1) * CHUNK_ROWS)
+        for start in range(chunk * CHUNK_ROWS, stop, FRAMES_AT_ONCE):
+            count = min(FRAMES_AT_ONCE, stop - start)
+            if count == FRAMES_AT_ONCE:
+                row0, row1, row2, row3 = X[start], X[start + 1], X[start + 2], X[start + 3]
+                dot0 = dot1 = dot2 = dot3 = 0.0
                 for j in range(p):
-                    out[j] += weight * row[j]
+                    weight = direction[j]
+                    dot0 += row0[j] * weight
+                    dot1 += row1[j] * weight
+                    dot2 += row2[j] * weight
+                    dot3 += row3[j] * weight
+                dots[0], dots[1], dots[2], dots[3] = dot0, dot1, dot2, dot3
+            else:
+                for frame in range(count):
+                    row = X[start + frame]
+                    dot = 0.0
+                    for j in range(p):
+                        dot += row[j] * direction[j]
+                    dots[frame] = dot
+            for frame in range(count):
+                i = start + frame
+                score = dots[frame] - constant
+                if offsets.size:
+                    score -= offsets[i]
+                scores[i] = score
+                score_sum += score
+                score_squares += score * score
+                low = min(low, score)
+                high = max(high, score)
+                value = values[frame]
+                _hermite_values(score * inverse_scale, roots, value)
+                for k in range(size):
+                    hermite[k, i] = value[k]
+                for k in range(rows):
+                    chunk_sums[k] += value[first + k]
+            if count == FRAMES_AT_ONCE:
+                for k in range(rows):
+                    weight0, weight1 = values[0, first + k], values[1, first + k]
+                    weight2, weight3 = values[2, first + k], values[3, first + k]
+                    out = total[k]
+                    for j in range(p):
+                        out[j] += weight0 * row0[j] + weight1 * row1[j] + weight2 * row2[j] + weight3 * row3[j]
+            else:
+                for frame in range(count):
+                    row = X[start + frame]
+                    for k in range(rows):
+                        weight = values[frame, first + k]
+                        out = total[k]
+                        for j in range(p):
+                            out[j] += weight * row[j]
         moments[chunk, 0] = score_sum
         moments[chunk, 1] = score_squares
         moments[chunk, 2] = low
