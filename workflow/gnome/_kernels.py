@@ -87,7 +87,17 @@ def _float64_rows(X, start, size, buffer):  # pragma: no cover
         out = buffer[i]
         for j in range(row.size):
             out[j] = row[j]
-    return buffer
+
+
+@numba.njit(nogil=True, cache=True)
+def _multiply_rows(X, start, buffer, copy, transposed, m, n, k, b, ldb, beta, c, ldc):  # pragma: no cover
+    """:func:`_multiply` with A the rows of X from ``start`` (lda = n_vars): X itself, or, if
+    ``copy``, their float64 copy already in ``buffer``."""
+    p = X.shape[1]
+    if copy:
+        _multiply(transposed, False, m, n, k, buffer, p, b, ldb, beta, c, ldc)
+    else:
+        _multiply(transposed, False, m, n, k, X[start:], p, b, ldb, beta, c, ldc)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
@@ -106,12 +116,10 @@ def project_rows(X, Q, rows, lanes, copy):  # pragma: no cover
         for block in range(lane, blocks, lanes):
             start = block * rows
             size = min(n, start + rows) - start
-            # In Fortran order: P^T (p x m) += B^T (p x size) Q_block^T (size x m).
             if copy:
-                data = _float64_rows(X, start, size, buffer)
-                _multiply(False, False, p, m, size, data, p, Q[:, start:], n, 1.0, products[lane], p)
-            else:
-                _multiply(False, False, p, m, size, X[start:], p, Q[:, start:], n, 1.0, products[lane], p)
+                _float64_rows(X, start, size, buffer)
+            # In Fortran order: P^T (p x m) += B^T (p x size) Q_block^T (size x m).
+            _multiply_rows(X, start, buffer, copy, False, p, m, size, Q[:, start:], n, 1.0, products[lane], p)
     total = np.zeros((m, p))
     for lane in range(lanes):
         total += products[lane]
@@ -130,12 +138,10 @@ def times_rows(X, rows_of_w, rows, lanes, copy, out):  # pragma: no cover
         for block in range(lane, blocks, lanes):
             start = block * rows
             size = min(n, start + rows) - start
-            # In Fortran order: out_block^T (size x m) = B (size x p) W (p x m).
             if copy:
-                data = _float64_rows(X, start, size, buffer)
-                _multiply(True, False, size, m, p, data, p, rows_of_w, p, 0.0, out[:, start:], n)
-            else:
-                _multiply(True, False, size, m, p, X[start:], p, rows_of_w, p, 0.0, out[:, start:], n)
+                _float64_rows(X, start, size, buffer)
+            # In Fortran order: out_block^T (size x m) = B (size x p) W (p x m).
+            _multiply_rows(X, start, buffer, copy, True, size, m, p, rows_of_w, p, 0.0, out[:, start:], n)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
@@ -398,10 +404,7 @@ def score_products_in_cache(X, mean, constant, direction, offsets, inverse_scale
         moments[chunk, 2] = low
         moments[chunk, 3] = high
         # In Fortran order: partial^T (p x rows) = B^T (p x count) F_chunk^T (count x rows).
-        if copy:
-            _multiply(False, False, p, rows, stop - start, buffer, p, hermite[first:, start:], n, 0.0, partial[chunk], p)
-        else:
-            _multiply(False, False, p, rows, stop - start, X[start:], p, hermite[first:, start:], n, 0.0, partial[chunk], p)
+        _multiply_rows(X, start, buffer, copy, False, p, rows, stop - start, hermite[first:, start:], n, 0.0, partial[chunk], p)
     product = np.zeros((rows, p))
     summary = np.array([0.0, 0.0, np.inf, -np.inf])
     for chunk in range(chunks):
