@@ -185,7 +185,8 @@ def test_fits_are_the_same_to_the_byte_on_one_thread_or_two(monkeypatch, degree,
     with threadpool_limits(limits=1, user_api="blas"):
         one = Model(3, degree=degree, guides=guides).fit(X)
     # Both lanes and several chunks of the compiled loops have work.
-    assert _engine._lane_rows(X, buffered=False) < X.shape[0] > 4 * _kernels.CHUNK_ROWS
+    assert _engine._lane_rows(X, buffered=False) < X.shape[0]
+    assert X.shape[0] > 4 * _kernels.CHUNK_ROWS
     assert two.variance_explained_.tobytes() == one.variance_explained_.tobytes()
     assert two.score_max_.tobytes() == one.score_max_.tobytes()
     for a, b in zip(two.coefficients_ + two.directions_, one.coefficients_ + one.directions_):
@@ -196,7 +197,7 @@ def test_orthonormal_rows_of_an_ill_conditioned_quintic_basis():
     rng = np.random.default_rng(50)
     z = rng.standard_t(3, size=20000)
     z = (z - z.mean()) / z.std()
-    powers = _engine._power_rows(z, 5)
+    powers = np.vander(z, 6, increasing=True).T.copy()
     assert np.linalg.cond(powers.T) > 1e4
     Q, T = _engine._orthonormal_rows(powers)
     np.testing.assert_allclose(Q @ Q.T, np.eye(6), rtol=0, atol=1e-13)

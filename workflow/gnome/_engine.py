@@ -257,19 +257,8 @@ def _orthonormal_rows(rows, out=None):
     return Q, _compiled().orthonormal_rows(Q)
 
 
-def _power_rows(z, degree, out=None):
-    """The monomial basis ``[1, z, ..., z**degree]`` as rows, shape (degree + 1, n)."""
-    rows = np.empty((degree + 1, z.size)) if out is None else out
-    rows[0] = 1.0
-    rows[1] = z
-    for j in range(2, degree + 1):
-        np.multiply(rows[j - 1], z, out=rows[j])
-    return rows
-
-
 def _is_full_rank(triangular):
-    diagonal = np.abs(np.diag(triangular))
-    return bool(np.all(diagonal > RANK_TOLERANCE * diagonal.max()))
+    return bool(_compiled().is_full_rank(triangular, RANK_TOLERANCE))
 
 
 def _rank_error(label, degree):
@@ -386,7 +375,8 @@ def _score_pass(X, mean, direction, offsets, scale, degree, first, hermite):
     probabilists' Hermite polynomials of ``s / scale`` (orthonormal for a normal
     score), formed frame by
     frame as the score is, so each frame of X is read from memory once (a
-    compiled loop, :mod:`gnome._kernels`).  Returns ``s`` and ``F[first:] @ (X - mean)``
+    compiled loop, :mod:`gnome._kernels`; X that stays in cache is read chunk by
+    chunk for the scores and again, from cache, by BLAS).  Returns ``s`` and ``F[first:] @ (X - mean)``
     (shape (degree + 1 - first, n_vars)) and the scores' sum, sum of squares,
     minimum and maximum.
     """
@@ -621,7 +611,7 @@ def _fit_linear_covariance(X, guides, n_components, label):
         remaining[k] = left
     # All scores in one final pass, as transform computes them.
     all_columns = [np.arange(p)] * n_components if plain else guides
-    scores = encode_arrays(X, mean, all_columns, directions, coefficients, stats[0], stats[1], 1, check=False)
+    scores = encode_arrays(X, mean, all_columns, directions, coefficients, stats[0], stats[1])
     stats[2] = scores.min(axis=0)
     stats[3] = scores.max(axis=0)
     return Fitted(mean, total, remaining, directions, coefficients, *stats)
@@ -695,38 +685,26 @@ def _fit_plain(X, n_components, degree, covariance, label):
 
 
 # ---------------------------------------------------------------------- scores of new frames
-def encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std, degree, *, check=True):
-    """Sequential scores in one pass: ``s_k = X0[:, G_k] d_k - sum_{j<k} P_j(s_j) B_j[:, G_k] d_k``.
+def encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std):
+    """Sequential scores of a linear model in one pass: ``s_k = X0[:, G_k] d_k - sum_{j<k} P_j(s_j)
+    B_j[:, G_k] d_k``.
 
-    For degree 1 the recursion is affine, ``S = S0 - S A - 1 c^T`` with A strictly
-    upper triangular, so ``S = (X0 E - 1 c^T) (I + A)^-1`` is folded into the pass.
+    The recursion is affine, ``S = S0 - S A - 1 c^T`` with A strictly upper
+    triangular, so ``S = (X0 E - 1 c^T) (I + A)^-1`` is folded into the pass.
     """
     n_components = len(directions)
-    p = X.shape[1]
-    embedded = np.zeros((p, n_components))
-    # weights[k][:, l]: what component k's polynomial takes from score l > k.
-    weights = []
+    embedded = np.zeros((X.shape[1], n_components))
+    unit = np.eye(n_components)
+    constant = np.zeros(n_components)
     for k, (columns, direction) in enumerate(zip(guides, directions)):
         embedded[columns, k] = direction
-        weights.append(
-            np.array([coefficients[k][:, guides[later]] @ directions[later] for later in range(k + 1, n_components)]).T
-        )
-    if check:
-        check_finite(X)
-    if degree == 1:
-        unit = np.eye(n_components)
-        constant = np.zeros(n_components)
-        for k in range(n_components - 1):
-            # P_k(s_k) w = w0 + w1 (s_k - mean_k) / std_k
-            unit[k, k + 1 :] = weights[k][1] / score_std[k]
-            constant[k + 1 :] += weights[k][0] - weights[k][1] * score_mean[k] / score_std[k]
-        # S (I + A) = X0 E - 1 c^T, with I + A unit upper triangular.
-        inverse = _solve_upper(unit, np.eye(n_components))
-        scores = _times_pass(X, mean, embedded @ inverse)
-        scores -= constant @ inverse
-        return scores
-    scores = _times_pass(X, mean, embedded)
-    for k in range(n_components - 1):
-        basis = _power_rows((scores[:, k] - score_mean[k]) / score_std[k], degree)
-        scores[:, k + 1 :] -= basis.T @ weights[k]
+        # What component k's line w0 + w1 (s_k - mean_k) / std_k takes from each later score.
+        weights = np.array([coefficients[k][:, guides[later]] @ directions[later] for later in range(k + 1, n_components)]).T
+        if weights.size:
+            unit[k, k + 1 :] = weights[1] / score_std[k]
+            constant[k + 1 :] += weights[0] - weights[1] * score_mean[k] / score_std[k]
+    # S (I + A) = X0 E - 1 c^T, with I + A unit upper triangular.
+    inverse = _solve_upper(unit, np.eye(n_components))
+    scores = _times_pass(X, mean, embedded @ inverse)
+    scores -= constant @ inverse
     return scores

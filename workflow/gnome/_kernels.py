@@ -492,7 +492,9 @@ def condition(matrix):  # pragma: no cover
 
 
 @numba.njit(nogil=True, cache=True)
-def _is_full_rank(triangular, tolerance):  # pragma: no cover
+def is_full_rank(triangular, tolerance):  # pragma: no cover
+    """Whether a triangular matrix is finite with every diagonal entry above ``tolerance``
+    times the largest."""
     diagonal = np.abs(np.diag(triangular))
     return np.all(np.isfinite(triangular)) and np.all(diagonal > tolerance * diagonal.max())
 
@@ -510,10 +512,10 @@ def basis_regression(hermite, scores, score_mean, score_std, basis_residual, lim
     """
     hermite_triangular = orthonormal_rows(hermite)
     empty = np.zeros_like(basis_residual)
-    if not _is_full_rank(hermite_triangular, tolerance):
+    if not is_full_rank(hermite_triangular, tolerance):
         return 1, hermite_triangular, empty, empty
     triangular = monomial_triangular(hermite, scores, score_mean, score_std)
-    if not _is_full_rank(triangular, tolerance):
+    if not is_full_rank(triangular, tolerance):
         return 1, triangular, empty, empty
     if condition(hermite_triangular) > limit:
         return 2, triangular, empty, empty
