@@ -1,9 +1,11 @@
 """The fast paths of the fitting engine give the naive algorithm's numbers, in bounded memory."""
 
 import tracemalloc
+from math import factorial
 
 import numpy as np
 import pytest
+from numpy.polynomial.hermite_e import hermeval
 from oracle import naive_fit
 from threadpoolctl import threadpool_info, threadpool_limits
 
@@ -37,21 +39,49 @@ def test_plain_models_far_from_the_origin_equal_the_naive_algorithm(degree, solv
     assert_matches_oracle(Model(4, degree=degree, solver=solver).fit(X), X)
 
 
-@pytest.mark.parametrize("limit", [0.0, np.inf])
+@pytest.mark.parametrize(
+    "gram_limit,basis_limit,route",
+    [(np.inf, np.inf, "gram"), (0.0, np.inf, "orthonormalised"), (0.0, 0.0, "second pass")],
+)
 @pytest.mark.parametrize("degree", [3, 5])
-def test_one_pass_regression_and_its_fallback_give_the_same_model(monkeypatch, limit, degree):
-    # limit 0 sends every component to the second pass, inf keeps every one in the single pass.
-    monkeypatch.setattr(_engine, "BASIS_CONDITION_LIMIT", limit)
+@pytest.mark.parametrize("solver", ["covariance", "passes"])
+def test_every_route_of_the_polynomial_regression_gives_the_naive_model(monkeypatch, gram_limit, basis_limit, route, degree, solver):
+    # The limits send every component down one route: the Gram matrix of the pass, the
+    # orthonormalised basis with the pass's products, or a second pass.
+    monkeypatch.setattr(_engine, "GRAM_CONDITION_LIMIT", gram_limit)
+    monkeypatch.setattr(_engine, "BASIS_CONDITION_LIMIT", basis_limit)
+    taken = []
+    project = _engine._Residual.project
+    gram_regression = _kernels.gram_regression
+
+    def counted_project(self, Q):
+        taken.append("second pass")
+        return project(self, Q)
+
+    def counted_gram_regression(*arguments):
+        result = gram_regression(*arguments)
+        taken.append("orthonormalised" if result[0] else "gram")
+        return result
+
+    monkeypatch.setattr(_engine._Residual, "project", counted_project)
+    monkeypatch.setattr(_kernels, "gram_regression", counted_gram_regression)
     X = marker_like(seed=7)
-    assert_matches_oracle(Model(4, degree=degree).fit(X), X)
+    assert_matches_oracle(Model(4, degree=degree, solver=solver).fit(X), X)
+    # Every second pass was declined by the Gram route first.
+    assert route in taken and len(taken) == 4 * (1 + (route == "second pass"))
+    assert set(taken) <= {route, "orthonormalised"}
 
 
-def test_heavy_tailed_scores_take_the_second_pass_and_stay_exact():
+def test_heavy_tailed_scores_take_the_second_pass_and_stay_exact(monkeypatch):
     rng = np.random.default_rng(3)
     X = marker_like(seed=3)
     # A lognormal first component makes the Hermite basis of its score ill-conditioned at degree 5.
     X[:, :5] += 4.0 * np.outer(rng.lognormal(0.0, 1.0, size=X.shape[0]), rng.normal(size=5))
+    passes = []
+    project = _engine._Residual.project
+    monkeypatch.setattr(_engine._Residual, "project", lambda self, Q: passes.append(Q.shape) or project(self, Q))
     assert_matches_oracle(Model(3, degree=5).fit(X), X)
+    assert passes == [(6, X.shape[0])]
 
 
 @pytest.mark.parametrize("degree", [1, 3])
@@ -203,6 +233,31 @@ def test_orthonormal_rows_of_an_ill_conditioned_quintic_basis():
     np.testing.assert_allclose(Q @ Q.T, np.eye(6), rtol=0, atol=1e-13)
     np.testing.assert_allclose(T.T @ Q, powers, rtol=0, atol=1e-12 * np.abs(powers).max())
     assert np.allclose(T, np.triu(T))
+
+
+@pytest.mark.parametrize("degree", [1, 3, 5])
+def test_monomials_of_a_shifted_score_in_the_hermite_basis(degree):
+    # (slope y + intercept)**j against the normalized Hermite polynomials He_k(y) / sqrt(k!).
+    slope, intercept = 1.07, -0.03
+    y = np.linspace(-4.0, 4.0, 41)
+    hermite = np.array([hermeval(y, np.eye(degree + 1)[k]) / np.sqrt(factorial(k)) for k in range(degree + 1)])
+    A = _kernels.hermite_monomials(degree + 1, slope, intercept)
+    np.testing.assert_allclose(A @ hermite, np.vander(slope * y + intercept, degree + 1, increasing=True).T, rtol=1e-13, atol=1e-12)
+    assert np.array_equal(A, np.tril(A))
+
+
+@pytest.mark.parametrize("n_frames", [1, 2, 1023, 1025, 2 * _kernels.CHUNK_ROWS + 3])
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_score_ranges_are_those_of_the_scores(n_frames, dtype):
+    # Odd counts leave a last frame alone in its pair, and chunks end mid-pair.
+    rng = np.random.default_rng(n_frames)
+    X = rng.normal(size=(n_frames, 7)).astype(dtype)
+    rows = rng.normal(size=(3, 7))
+    constant = rng.normal(size=3)
+    low, high = _kernels.score_ranges(X, rows, constant)
+    scores = X.astype(np.float64) @ rows.T - constant
+    np.testing.assert_allclose(low, scores.min(axis=0), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(high, scores.max(axis=0), rtol=1e-13, atol=1e-13)
 
 
 def test_a_failed_subset_eigensolver_falls_back_to_the_full_decomposition(monkeypatch):

@@ -4,7 +4,8 @@ The naive procedure rewrites the whole residual ``R`` after every component.
 Here the residual is never materialised.  With ``X0 = X - mean`` and, for each
 fitted component j, an orthonormal basis ``Q_j`` (rows: (degree + 1) x
 n_frames) of the polynomials of its score and the projection ``M_j = Q_j R_j``
-of the residual at that step, the residual is ``R = X0 - sum_j Q_j^T M_j``.  The
+of the residual at that step, the residual is ``R = X0 - sum_j Q_j^T M_j``
+(kept as ``sum_j F_j^T W_j`` for any basis F_j of the same polynomials).  The
 coefficients on the monomial basis ``P_j = T_j^T Q_j`` of the standardized score
 are ``B_j = T_j^-1 M_j`` (thin QR, so no normal equations).  The thin QRs are
 Gram-Schmidt with reorthogonalisation ("twice is enough": orthonormal to
@@ -25,15 +26,20 @@ Plain models keep the residual covariance ``C`` (updated by ``C -= M^T M``) and
 take each direction as its top eigenvector, or find it with a Lanczos solver
 without any covariance (solver "passes").  Linear plain models need nothing
 but the covariance, whose eigenvectors are the directions, and one final pass
-for the scores.  Polynomial plain models read X once per component: the pass
-that computes the score ``s = R d`` block by block also accumulates ``F X``
-for a basis ``F`` of the polynomials of ``s`` fixed before the pass (the
-normalized Hermite polynomials of ``s / sd``, nearly orthonormal for a score
-whose standard deviation ``sd`` is known from ``C``; the rows for 1 and s need
-no pass, ``1^T R = 0`` and ``s^T R = d^T C``).  With the QR ``F = T_F^T Q``
-computed afterwards, ``Q R = T_F^-T F R``; this multiplies rounding errors by
-cond(T_F), so when that exceeds ``BASIS_CONDITION_LIMIT`` the component takes a
-second pass for ``Q R`` itself.
+for the range of the scores.  Polynomial plain models read X once per
+component: the pass that computes the score ``s = R d`` block by block also
+accumulates ``F X`` for a basis ``F`` of the polynomials of ``s`` fixed before
+the pass (the normalized Hermite polynomials of ``s / sd``, nearly orthonormal
+for a score whose standard deviation ``sd`` is known from ``C``; the rows for 1
+and s need no pass, ``1^T R = 0`` and ``s^T R = d^T C``), their Gram matrix
+``F F^T`` and their products with the earlier components' bases.  With the
+Cholesky factor U of the Gram matrix, ``F = U^T Q`` for orthonormal rows Q that
+are never formed: ``Q R = U^-T F R``, the monomial basis is an exact triangular
+transform of F, and F itself is kept as the component's basis.  The Gram matrix
+squares cond(U), so above ``GRAM_CONDITION_LIMIT`` the rows of F are
+orthonormalised instead (the thin QR ``F = T_F^T Q``); ``Q R = T_F^-T F R``
+multiplies rounding errors by cond(T_F), so when that exceeds
+``BASIS_CONDITION_LIMIT`` the component takes a second pass for ``Q R`` itself.
 
 Sums of squares and covariances are taken about the first frame in row blocks
 converted to float64, so coordinates far from the origin lose nothing to
@@ -66,9 +72,11 @@ MAX_COVARIANCE_VARS = 4096
 # A working block holds about this many float64 values (2 MiB): small enough to
 # stay in cache between the operations of one pass, large enough for BLAS.
 BLOCK_VALUES = 1 << 18
-# Blocks of the covariance and score passes are larger: their BLAS calls need
-# the size, and each block is read from memory once all the same.
+# Blocks of the projection passes are larger: their BLAS calls need the size,
+# and each block is read from memory once all the same.
 LARGE_BLOCK_VALUES = 1 << 20
+# A centred block of the covariance pass (1 MiB) stays in L2 from its centring to dsyrk.
+COVARIANCE_BLOCK_VALUES = 1 << 17
 MIN_BLOCK_ROWS = 64
 # Up to this size X stays in cache between passes, and the plain polynomial pass
 # multiplies its chunks with BLAS after forming their scores (else it fuses both).
@@ -92,6 +100,9 @@ RANK_TOLERANCE = 1e-10
 # The one-pass regression multiplies rounding errors by the condition number of
 # the basis fixed before the pass; above this the component takes a second pass.
 BASIS_CONDITION_LIMIT = 1e3
+# Taken from the basis's Gram matrix, that factor is squared: above this the
+# basis is orthonormalised first.
+GRAM_CONDITION_LIMIT = 1e2
 # Passes split their blocks between this many lanes (block i to lane i % LANES),
 # each summing its blocks in order, so the sums are the same whether the lanes
 # run at once or one after the other.
@@ -325,7 +336,7 @@ def _first_pass(X, *, covariance):
 
 def _covariance_pass(X, shift):
     """Column sums and cross-products of ``X - shift``, by blocks split between the lanes (compiled)."""
-    rows = _lane_rows(X, share=FIRST_PASS_SHARE * LANES)
+    rows = _lane_rows(X, COVARIANCE_BLOCK_VALUES, share=FIRST_PASS_SHARE * LANES)
     return _compiled(blas=True).covariance_moments(X, shift, rows, LANES)
 
 
@@ -355,70 +366,78 @@ def _project_pass(X, mean, Q):
 
 
 def _times_pass(X, mean, W):
-    """``(X - mean) @ W`` for W of shape (n_vars, m), in one pass: shape (n_frames, m), Fortran order."""
+    """``(X - mean) @ W`` for W of shape (n_vars, m), in one pass: shape (n_frames, m), Fortran
+    order.  Only the Lanczos solver needs it, outside the lanes: numpy's BLAS keeps its threads."""
     rows_of_w = np.ascontiguousarray(W.T, dtype=np.float64)
     out = np.empty((W.shape[1], X.shape[0]))
-    rows = _lane_rows(X, buffered=_needs_copy(X))
-    if _lanes.threads is None:
-        for start, block in blocks(X, rows):
-            np.matmul(rows_of_w, block.T, out=out[:, start : start + len(block)])
-    else:
-        _compiled(blas=True).times_rows(X, rows_of_w, rows, LANES, _needs_copy(X), out)
+    for start, block in blocks(X, _lane_rows(X, buffered=_needs_copy(X))):
+        np.matmul(rows_of_w, block.T, out=out[:, start : start + len(block)])
     out -= (mean @ W)[:, None]
     return out.T
 
 
-def _score_pass(X, mean, direction, offsets, scale, degree, first, hermite):
-    """The score ``s = (X - mean) d - offsets`` and ``F[first:] @ (X - mean)``, in one pass.
+def _score_pass(X, mean, direction, residual, scale, first, hermite):
+    """One pass of a plain polynomial component: its score ``s = R d``, the Hermite rows ``F``
+    of ``s / scale``, their Gram matrix and ``F[first:] @ R``.
 
     ``F`` (degree + 1, n_frames), written to ``hermite``, are the normalized
     probabilists' Hermite polynomials of ``s / scale`` (orthonormal for a normal
-    score), formed frame by
-    frame as the score is, so each frame of X is read from memory once (a
-    compiled loop, :mod:`gnome._kernels`; X that stays in cache is read chunk by
-    chunk for the scores and again, from cache, by BLAS).  Returns ``s`` and ``F[first:] @ (X - mean)``
-    (shape (degree + 1 - first, n_vars)) and the scores' sum, sum of squares,
-    minimum and maximum.
+    score), formed frame by frame as the score is, so each frame of X is read
+    from memory once (a compiled loop, :mod:`gnome._kernels`; X that stays in
+    cache is read chunk by chunk for the scores and again, from cache, by
+    BLAS).  What the fitted components take from the score and from the
+    products is read from their basis rows in the same loop.  Returns ``s``,
+    ``F[first:] @ R`` (shape (degree + 1 - first, n_vars)), the scores' sum,
+    sum of squares, minimum and maximum, and ``F F^T``.
     """
     scores = np.empty(X.shape[0])
     constant = float(mean @ direction)
-    empty = np.empty(0)
-    arguments = (X, mean, constant, direction, empty if offsets is None else offsets, 1.0 / scale, first, hermite, scores)
+    arguments = (X, mean, constant, direction, residual.fitted(), residual.offset_weights(direction), 1.0 / scale, first, hermite, scores)
     if X.nbytes <= IN_CACHE_BYTES:
         # A chunk read for its scores is still in L2 when BLAS multiplies it.
         chunk_rows = block_rows(X, CACHED_CHUNK_VALUES, share=MAX_BLOCK_SHARE * LANES)
-        product, summary = _compiled(blas=True).score_products_in_cache(*arguments, chunk_rows, _needs_copy(X))
+        product, summary, gram, cross = _compiled(blas=True).score_products_in_cache(*arguments, chunk_rows, _needs_copy(X))
     else:
-        product, summary = _compiled().score_products(*arguments)
-    return scores, product, summary
+        product, summary, gram, cross = _compiled().score_products(*arguments)
+    # F R = F X0 - (F F_fitted^T) W_fitted.
+    if residual.size:
+        product -= cross @ residual.weights[: residual.size]
+    return scores, product, summary, gram
 
 
 # ---------------------------------------------------------------------- the residual
 class _Residual:
-    """The residual ``X0 - sum_j Q_j^T M_j`` as an operator, never materialised.
+    """The residual ``X0 - sum_j F_j^T W_j`` as an operator, never materialised.
 
-    The bases Q_j (orthonormal rows) and projections M_j of the fitted
-    components are stacked in ``bases`` (rows, n_frames) and ``projections``
-    (rows, n_vars), of which the first ``size`` rows are filled.
+    Each fitted component keeps the rows F_j of a basis of its score's
+    polynomials and weights W_j with ``F_j^T W_j = Q_j^T M_j`` (``W_j = M_j`` for
+    orthonormal rows, ``U_j^-1 M_j`` for rows ``F_j = U_j^T Q_j``).  They are
+    stacked in ``bases`` (rows, n_frames) and ``weights`` (rows, n_vars), of
+    which the first ``size`` rows are filled.
     """
 
     def __init__(self, X, mean, capacity):
         self.X = X
         self.mean = mean
         self.bases = np.empty((capacity, X.shape[0]))
-        self.projections = np.empty((capacity, X.shape[1]))
+        self.weights = np.empty((capacity, X.shape[1]))
         self.size = 0
 
-    def add(self, rows, projection):
-        """Record the projection of a basis already written to ``bases[size : size + rows]``."""
-        self.projections[self.size : self.size + rows] = projection
+    def add(self, rows, weights):
+        """Record the weights of a basis already written to ``bases[size : size + rows]``."""
+        self.weights[self.size : self.size + rows] = weights
         self.size += rows
 
+    def fitted(self):
+        return self.bases[: self.size]
+
+    def offset_weights(self, vector):
+        """``W @ vector``: the fitted components take ``F^T (W @ vector)`` from ``X0 @ vector``."""
+        return self.weights[: self.size] @ vector
+
     def offsets(self, vector):
-        """``sum_j Q_j^T (M_j @ vector)``, what the fitted components take from ``X0 @ vector``."""
-        if not self.size:
-            return None
-        return (self.projections[: self.size] @ vector) @ self.bases[: self.size]
+        """``sum_j F_j^T (W_j @ vector)``, what the fitted components take from ``X0 @ vector``."""
+        return self.offset_weights(vector) @ self.fitted()
 
     def times(self, vector):
         """``R @ vector`` for a vector over all columns."""
@@ -431,13 +450,13 @@ class _Residual:
         """``R^T @ vector`` for a vector over frames."""
         out = _project_pass(self.X, self.mean, vector[None, :])[0]
         if self.size:
-            out -= (self.bases[: self.size] @ vector) @ self.projections[: self.size]
+            out -= (self.fitted() @ vector) @ self.weights[: self.size]
         return out
 
     def remove_fitted(self, product, rows):
         """``rows @ R`` from ``rows @ X0`` (``product``), in place."""
         if self.size:
-            product -= (rows @ self.bases[: self.size].T) @ self.projections[: self.size]
+            product -= (rows @ self.fitted().T) @ self.weights[: self.size]
         return product
 
     def project(self, Q):
@@ -609,11 +628,9 @@ def _fit_linear_covariance(X, guides, n_components, label):
         directions.append(direction)
         stats[:2, k] = 0.0, score_std
         remaining[k] = left
-    # All scores in one final pass, as transform computes them.
+    # The range of the scores, as transform computes them, in one final pass.
     all_columns = [np.arange(p)] * n_components if plain else guides
-    scores = encode_arrays(X, mean, all_columns, directions, coefficients, stats[0], stats[1])
-    stats[2] = scores.min(axis=0)
-    stats[3] = scores.max(axis=0)
+    stats[2], stats[3] = linear_score_ranges(X, mean, all_columns, directions, coefficients, stats[0], stats[1])
     return Fitted(mean, total, remaining, directions, coefficients, *stats)
 
 
@@ -646,51 +663,58 @@ def _fit_plain(X, n_components, degree, covariance, label):
             scale = singular / np.sqrt(n)
         if scale <= np.sqrt(floor / n):
             raise ValueError(f"component {label(k)}: its score has no variance")
-        # The Hermite rows F go where their orthonormal basis Q will be kept.
+        # The Hermite rows F go where the component's basis will be kept.
         hermite = residual.bases[residual.size : residual.size + m]
-        offsets = residual.offsets(direction)
-        scores, product, (score_sum, score_squares, score_min, score_max) = _score_pass(
-            X, mean, direction, offsets, scale, degree, first, hermite
+        scores, product, (score_sum, score_squares, score_min, score_max), gram = _score_pass(
+            X, mean, direction, residual, scale, first, hermite
         )
         # The score has mean 0 up to rounding (R has), so its moments about 0 lose nothing.
         score_mean = score_sum / n
         score_std = np.sqrt(max(score_squares / n - score_mean**2, 0.0))
         _checked_stats(score_mean, score_std, n, floor, label(k))
-        # F R = F X - (F 1) mean^T - sum_j (F Q_j^T) M_j, row 0 and (with C) row 1 known.
+        # F R, row 0 and (with C) row 1 known.
         basis_residual = np.empty((m, p))
         basis_residual[0] = 0.0
         if covariance:
             basis_residual[1] = along / scale
-        basis_residual[first:] = residual.remove_fitted(product, hermite[first:])
+        basis_residual[first:] = product
         del product
-        # Q from the QR of the Hermite rows F = T_F^T Q, in place; then P = T^T Q with T = Q P^T,
-        # and Q R = T_F^-T F R unless cond(T_F) is too large for it.
-        status, triangular, projection, coefficient = _compiled().basis_regression(
-            hermite, scores, score_mean, score_std, basis_residual, BASIS_CONDITION_LIMIT, RANK_TOLERANCE
+        compiled = _compiled()
+        # F = U^T Q with U from the Gram matrix: Q R = U^-T F R, F is kept as the basis.
+        status, triangular, projection, coefficient, weights = compiled.gram_regression(
+            gram, basis_residual, scale / score_std, -score_mean / score_std, GRAM_CONDITION_LIMIT, RANK_TOLERANCE
         )
-        if status == 1:
-            raise _rank_error(label(k), degree)
-        if status == 2:
-            projection = residual.project(hermite)
-            coefficient = _solve_upper(triangular, projection)
+        if status:
+            # Q from the QR of F = T_F^T Q, in place, and kept as the basis; then P = T^T Q
+            # with T = Q P^T, and Q R = T_F^-T F R unless cond(T_F) is too large for it.
+            status, triangular, projection, coefficient = compiled.basis_regression(
+                hermite, scores, score_mean, score_std, basis_residual, BASIS_CONDITION_LIMIT, RANK_TOLERANCE
+            )
+            if status == 1:
+                raise _rank_error(label(k), degree)
+            if status == 2:
+                projection = residual.project(hermite)
+                coefficient = _solve_upper(triangular, projection)
+            weights = projection
         coefficients.append(coefficient)
         left -= float(np.einsum("ij,ij->", projection, projection))
         if cross is not None:
             cross -= projection.T @ projection
-        residual.add(m, projection)
+        residual.add(m, weights)
         directions.append(direction)
         stats[:, k] = score_mean, score_std, score_min, score_max
         remaining[k] = left
     return Fitted(mean, total, remaining, directions, coefficients, *stats)
 
 
-# ---------------------------------------------------------------------- scores of new frames
-def encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_std):
-    """Sequential scores of a linear model in one pass: ``s_k = X0[:, G_k] d_k - sum_{j<k} P_j(s_j)
-    B_j[:, G_k] d_k``.
+# ---------------------------------------------------------------------- score ranges
+def linear_score_ranges(X, mean, guides, directions, coefficients, score_mean, score_std):
+    """The minimum and maximum over frames of each sequential score of a linear model, in one
+    pass: ``s_k = X0[:, G_k] d_k - sum_{j<k} P_j(s_j) B_j[:, G_k] d_k``.
 
     The recursion is affine, ``S = S0 - S A - 1 c^T`` with A strictly upper
-    triangular, so ``S = (X0 E - 1 c^T) (I + A)^-1`` is folded into the pass.
+    triangular, so ``S = (X0 E - 1 c^T) (I + A)^-1`` is folded into the pass,
+    which keeps each frame's scores only as long as it takes to compare them.
     """
     n_components = len(directions)
     embedded = np.zeros((X.shape[1], n_components))
@@ -705,6 +729,5 @@ def encode_arrays(X, mean, guides, directions, coefficients, score_mean, score_s
             constant[k + 1 :] += weights[0] - weights[1] * score_mean[k] / score_std[k]
     # S (I + A) = X0 E - 1 c^T, with I + A unit upper triangular.
     inverse = _solve_upper(unit, np.eye(n_components))
-    scores = _times_pass(X, mean, embedded @ inverse)
-    scores -= constant @ inverse
-    return scores
+    rows = np.ascontiguousarray((embedded @ inverse).T)
+    return _compiled().score_ranges(X, rows, rows @ mean + constant @ inverse)

@@ -6,19 +6,23 @@ Passes over X:
 
 - :func:`shifted_moments`: the column sums and sums of squares of X about a
   frame, from one read (numpy needs a centred copy of each block first).
-- :func:`covariance_moments`, :func:`project_rows`, :func:`times_rows`: the
-  covariance (dsyrk per centred block) and products with a few rows or columns
-  (dgemm per block), the blocks dealt to two lanes on numba's threads.
+- :func:`covariance_moments`, :func:`project_rows`: the covariance (dsyrk per
+  centred block) and products with a few rows (dgemm per block), the blocks
+  dealt to two lanes on numba's threads.
 - :func:`score_products` and :func:`score_products_in_cache`: a plain
   polynomial component's score and the products of its polynomials with X,
   fused frame by frame for X read from memory, or by chunks multiplied with
-  dgemm for X that stays in cache.
+  dgemm for X that stays in cache; with them, the Gram matrix of those
+  polynomials and their products with the earlier components' bases.
+- :func:`score_ranges`: the range of a linear model's scores, which are
+  never stored.
 
 Per component, a few dozen short loops that would cost numpy a call each:
 :func:`centred_columns` and :func:`guide_scores` for a guide,
-:func:`power_rows`, :func:`orthonormal_rows`, :func:`monomial_triangular` and
-:func:`basis_regression` for the polynomial basis of a score and its least
-squares.
+:func:`gram_regression` for a plain polynomial component's least squares from
+its pass, and, where its Gram matrix is ill-conditioned, :func:`power_rows`,
+:func:`orthonormal_rows`, :func:`monomial_triangular` and
+:func:`basis_regression`.
 
 Passes cut the frames into fixed chunks (or blocks dealt to lanes, block i to
 lane i % lanes), each summed on its own and added in order, so the result does
@@ -66,10 +70,10 @@ def _add_cross_products(block, rows, out):  # pragma: no cover
 
 
 @numba.njit(nogil=True, cache=True)
-def _multiply(transposed_a, transposed_b, m, n, k, a, lda, b, ldb, beta, c, ldc):  # pragma: no cover
-    """Fortran-order ``C = op(A) op(B) + beta C`` (C: m x n) by dgemm; a, b, c are arrays whose
+def _multiply(m, n, k, a, lda, b, ldb, beta, c, ldc):  # pragma: no cover
+    """Fortran-order ``C = A B + beta C`` (C: m x n) by dgemm; a, b, c are arrays whose
     first element starts each matrix."""
-    codes = np.array([ord("T") if transposed_a else ord("N"), ord("T") if transposed_b else ord("N")], dtype=np.uint8)
+    codes = np.array([ord("N"), ord("N")], dtype=np.uint8)
     sizes = np.array([m, n, k, lda, ldb, ldc], dtype=np.int32)
     scalars = np.array([1.0, beta])
     _dgemm(
@@ -90,14 +94,14 @@ def _float64_rows(X, start, size, buffer):  # pragma: no cover
 
 
 @numba.njit(nogil=True, cache=True)
-def _multiply_rows(X, start, buffer, copy, transposed, m, n, k, b, ldb, beta, c, ldc):  # pragma: no cover
+def _multiply_rows(X, start, buffer, copy, m, n, k, b, ldb, beta, c, ldc):  # pragma: no cover
     """:func:`_multiply` with A the rows of X from ``start`` (lda = n_vars): X itself, or, if
     ``copy``, their float64 copy already in ``buffer``."""
     p = X.shape[1]
     if copy:
-        _multiply(transposed, False, m, n, k, buffer, p, b, ldb, beta, c, ldc)
+        _multiply(m, n, k, buffer, p, b, ldb, beta, c, ldc)
     else:
-        _multiply(transposed, False, m, n, k, X[start:], p, b, ldb, beta, c, ldc)
+        _multiply(m, n, k, X[start:], p, b, ldb, beta, c, ldc)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
@@ -119,29 +123,11 @@ def project_rows(X, Q, rows, lanes, copy):  # pragma: no cover
             if copy:
                 _float64_rows(X, start, size, buffer)
             # In Fortran order: P^T (p x m) += B^T (p x size) Q_block^T (size x m).
-            _multiply_rows(X, start, buffer, copy, False, p, m, size, Q[:, start:], n, 1.0, products[lane], p)
+            _multiply_rows(X, start, buffer, copy, p, m, size, Q[:, start:], n, 1.0, products[lane], p)
     total = np.zeros((m, p))
     for lane in range(lanes):
         total += products[lane]
     return total
-
-
-@numba.njit(parallel=True, nogil=True, cache=True)
-def times_rows(X, rows_of_w, rows, lanes, copy, out):  # pragma: no cover
-    """Fill ``out`` (m, n_frames) with ``rows_of_w @ X.T`` (rows_of_w: (m, n_vars)), by dgemm per
-    block, the blocks dealt to lanes as in :func:`project_rows`."""
-    n, p = X.shape
-    m = rows_of_w.shape[0]
-    blocks = (n + rows - 1) // rows
-    for lane in numba.prange(lanes):
-        buffer = np.empty((rows if copy else 0, p))
-        for block in range(lane, blocks, lanes):
-            start = block * rows
-            size = min(n, start + rows) - start
-            if copy:
-                _float64_rows(X, start, size, buffer)
-            # In Fortran order: out_block^T (size x m) = B (size x p) W (p x m).
-            _multiply_rows(X, start, buffer, copy, True, size, m, p, rows_of_w, p, 0.0, out[:, start:], n)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
@@ -229,6 +215,31 @@ def _hermite_values(z, roots, value):  # pragma: no cover
         value[k + 1] = (z * value[k] - roots[k] * value[k - 1]) / roots[k + 1]
 
 
+@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz", "contract"})
+def _fitted_offsets(fitted, weights, start, out):  # pragma: no cover
+    """``out = weights @ fitted[:, start : start + out.size]``: what the earlier components
+    take from the scores of a chunk's frames."""
+    out[:] = 0.0
+    for r in range(fitted.shape[0]):
+        weight = weights[r]
+        row = fitted[r, start:]
+        for i in range(out.size):
+            out[i] += weight * row[i]
+
+
+@numba.njit(nogil=True, cache=True)
+def _chunk_gram(hermite, fitted, first, start, stop, gram, cross):  # pragma: no cover
+    """A chunk's share of the Gram matrix ``F F^T`` (upper triangle) and of ``F[first:] @ fitted^T``."""
+    size = hermite.shape[0]
+    for a in range(size):
+        values = hermite[a, start:stop]
+        for b in range(a, size):
+            gram[a, b] = _dot(values, hermite[b, start:stop])
+        if a >= first:
+            for r in range(fitted.shape[0]):
+                cross[a - first, r] = _dot(values, fitted[r, start:stop])
+
+
 # Frames are taken four at a time: their dot products share the loads of the
 # direction, and each accumulator of the products is loaded and stored once per
 # four frames instead of once per frame.
@@ -239,34 +250,40 @@ FRAMES_AT_ONCE = 4
 # their multiplications and additions; X is finite (checked by the first pass),
 # and the rounding stays that of a dot product.
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz", "contract"})
-def score_products(X, mean, constant, direction, offsets, inverse_scale, first, hermite, scores):  # pragma: no cover
-    """Fill ``scores`` with ``X d - constant - offsets`` and ``hermite`` with the normalized
-    Hermite rows of ``scores * inverse_scale``; return ``hermite[first:] @ (X - mean)`` and
-    the scores' sum, sum of squares, minimum and maximum.
+def score_products(X, mean, constant, direction, fitted, weights, inverse_scale, first, hermite, scores):  # pragma: no cover
+    """One pass of a plain polynomial component.
 
-    ``offsets`` is empty when nothing is to be subtracted; X may be float32 or
-    float64, and everything is summed in float64.
+    Fills ``scores`` with ``X d - constant - weights @ fitted`` and ``hermite``
+    (m, n_frames) with the normalized Hermite rows F of ``scores *
+    inverse_scale``; returns ``F[first:] @ (X - mean)``, the scores' sum, sum of
+    squares, minimum and maximum, the Gram matrix ``F F^T`` (upper triangle) and
+    ``F[first:] @ fitted^T``.  ``fitted`` holds the basis rows of the earlier
+    components (none for the first).  X may be float32 or float64, and
+    everything is summed in float64.
     """
     n, p = X.shape
     size = hermite.shape[0]
     rows = size - first
+    earlier = fitted.shape[0]
     chunks = (n + CHUNK_ROWS - 1) // CHUNK_ROWS
     partial = np.zeros((chunks, rows, p))
     roots = np.sqrt(np.arange(size).astype(np.float64))
     moments = np.zeros((chunks, 4))
-    row_sums = np.zeros((chunks, rows))
+    grams = np.zeros((chunks, size, size))
+    crosses = np.zeros((chunks, rows, earlier))
     for chunk in numba.prange(chunks):
         # Everything written per frame is local to the chunk: neighbouring chunks on
         # other threads would otherwise share its cache lines.
         total = partial[chunk]
         values = np.empty((FRAMES_AT_ONCE, size))
         dots = np.empty(FRAMES_AT_ONCE)
-        chunk_sums = np.zeros(rows)
+        stop = min(n, (chunk + 1) * CHUNK_ROWS)
+        shifts = np.empty(stop - chunk * CHUNK_ROWS)
+        _fitted_offsets(fitted, weights, chunk * CHUNK_ROWS, shifts)
         score_sum = 0.0
         score_squares = 0.0
         low = np.inf
         high = -np.inf
-        stop = min(n, (chunk + 1) * CHUNK_ROWS)
         for start in range(chunk * CHUNK_ROWS, stop, FRAMES_AT_ONCE):
             count = min(FRAMES_AT_ONCE, stop - start)
             if count == FRAMES_AT_ONCE:
@@ -288,9 +305,7 @@ def score_products(X, mean, constant, direction, offsets, inverse_scale, first, 
                     dots[frame] = dot
             for frame in range(count):
                 i = start + frame
-                score = dots[frame] - constant
-                if offsets.size:
-                    score -= offsets[i]
+                score = dots[frame] - constant - shifts[i - chunk * CHUNK_ROWS]
                 scores[i] = score
                 score_sum += score
                 score_squares += score * score
@@ -300,8 +315,6 @@ def score_products(X, mean, constant, direction, offsets, inverse_scale, first, 
                 _hermite_values(score * inverse_scale, roots, value)
                 for k in range(size):
                     hermite[k, i] = value[k]
-                for k in range(rows):
-                    chunk_sums[k] += value[first + k]
             if count == FRAMES_AT_ONCE:
                 for k in range(rows):
                     weight0, weight1 = values[0, first + k], values[1, first + k]
@@ -321,33 +334,35 @@ def score_products(X, mean, constant, direction, offsets, inverse_scale, first, 
         moments[chunk, 1] = score_squares
         moments[chunk, 2] = low
         moments[chunk, 3] = high
-        row_sums[chunk] = chunk_sums
+        _chunk_gram(hermite, fitted, first, chunk * CHUNK_ROWS, stop, grams[chunk], crosses[chunk])
+    return _chunk_totals(partial, moments, grams, crosses, mean, first)
+
+
+@numba.njit(nogil=True, cache=True)
+def _chunk_totals(partial, moments, grams, crosses, mean, first):  # pragma: no cover
+    """The sums of a polynomial pass's chunks, added in chunk order; the products centred."""
+    chunks, rows, p = partial.shape
     product = np.zeros((rows, p))
-    sums = np.zeros(rows)
+    gram = np.zeros(grams.shape[1:])
+    cross = np.zeros(crosses.shape[1:])
     summary = np.array([0.0, 0.0, np.inf, -np.inf])
     for chunk in range(chunks):
         product += partial[chunk]
-        sums += row_sums[chunk]
+        gram += grams[chunk]
+        cross += crosses[chunk]
         summary[0] += moments[chunk, 0]
         summary[1] += moments[chunk, 1]
         summary[2] = min(summary[2], moments[chunk, 2])
         summary[3] = max(summary[3], moments[chunk, 3])
     # F (X - mean) = F X - (F 1) mean^T: linear in X, so centring last loses little.
+    # Row 0 of F is 1, so F 1 is row 0 of the Gram matrix.
     for k in range(rows):
-        product[k] -= sums[k] * mean
-    return product, summary
-
-
-@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"})
-def _sum(values):  # pragma: no cover
-    total = 0.0
-    for value in values:
-        total += value
-    return total
+        product[k] -= gram[0, first + k] * mean
+    return product, summary, gram, cross
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz"})
-def score_products_in_cache(X, mean, constant, direction, offsets, inverse_scale, first, hermite, scores, chunk_rows, copy):  # pragma: no cover
+def score_products_in_cache(X, mean, constant, direction, fitted, weights, inverse_scale, first, hermite, scores, chunk_rows, copy):  # pragma: no cover
     """:func:`score_products` for an X that stays in cache from one pass to the next.
 
     Each chunk is read twice: once for its scores and Hermite rows, then by
@@ -359,14 +374,19 @@ def score_products_in_cache(X, mean, constant, direction, offsets, inverse_scale
     n, p = X.shape
     size = hermite.shape[0]
     rows = size - first
+    earlier = fitted.shape[0]
     chunks = (n + chunk_rows - 1) // chunk_rows
     partial = np.zeros((chunks, rows, p))
     roots = np.sqrt(np.arange(size).astype(np.float64))
     moments = np.zeros((chunks, 4))
+    grams = np.zeros((chunks, size, size))
+    crosses = np.zeros((chunks, rows, earlier))
     for chunk in numba.prange(chunks):
         start = chunk * chunk_rows
         stop = min(n, start + chunk_rows)
         buffer = np.empty((chunk_rows if copy else 0, p))
+        shifts = np.empty(stop - start)
+        _fitted_offsets(fitted, weights, start, shifts)
         score_sum = 0.0
         score_squares = 0.0
         low = np.inf
@@ -380,9 +400,7 @@ def score_products_in_cache(X, mean, constant, direction, offsets, inverse_scale
                 out = buffer[i - start]
                 for j in range(p):
                     out[j] = row[j]
-            score -= constant
-            if offsets.size:
-                score -= offsets[i]
+            score -= constant + shifts[i - start]
             scores[i] = score
             score_sum += score
             score_squares += score * score
@@ -403,19 +421,51 @@ def score_products_in_cache(X, mean, constant, direction, offsets, inverse_scale
         moments[chunk, 1] = score_squares
         moments[chunk, 2] = low
         moments[chunk, 3] = high
+        _chunk_gram(hermite, fitted, first, start, stop, grams[chunk], crosses[chunk])
         # In Fortran order: partial^T (p x rows) = B^T (p x count) F_chunk^T (count x rows).
-        _multiply_rows(X, start, buffer, copy, False, p, rows, stop - start, hermite[first:, start:], n, 0.0, partial[chunk], p)
-    product = np.zeros((rows, p))
-    summary = np.array([0.0, 0.0, np.inf, -np.inf])
+        _multiply_rows(X, start, buffer, copy, p, rows, stop - start, hermite[first:, start:], n, 0.0, partial[chunk], p)
+    return _chunk_totals(partial, moments, grams, crosses, mean, first)
+
+
+@numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz", "contract"})
+def score_ranges(X, rows, constant):  # pragma: no cover
+    """The minimum and maximum over frames of each column of ``X @ rows.T - constant``
+    (rows: (m, n_vars) of float64), the scores never stored.
+
+    Frames are taken two at a time, so each row's values are loaded once for both.
+    """
+    n, p = X.shape
+    m = rows.shape[0]
+    chunks = (n + CHUNK_ROWS - 1) // CHUNK_ROWS
+    lows = np.empty((chunks, m))
+    highs = np.empty((chunks, m))
+    for chunk in numba.prange(chunks):
+        low = np.full(m, np.inf)
+        high = np.full(m, -np.inf)
+        stop = min(n, (chunk + 1) * CHUNK_ROWS)
+        for start in range(chunk * CHUNK_ROWS, stop, 2):
+            row0 = X[start]
+            row1 = X[start + 1 if start + 1 < stop else start]
+            for k in range(m):
+                weights = rows[k]
+                dot0 = 0.0
+                dot1 = 0.0
+                for j in range(p):
+                    dot0 += row0[j] * weights[j]
+                    dot1 += row1[j] * weights[j]
+                dot0 -= constant[k]
+                dot1 -= constant[k]
+                low[k] = min(low[k], dot0, dot1)
+                high[k] = max(high[k], dot0, dot1)
+        lows[chunk] = low
+        highs[chunk] = high
+    low = np.full(m, np.inf)
+    high = np.full(m, -np.inf)
     for chunk in range(chunks):
-        product += partial[chunk]
-        summary[0] += moments[chunk, 0]
-        summary[1] += moments[chunk, 1]
-        summary[2] = min(summary[2], moments[chunk, 2])
-        summary[3] = max(summary[3], moments[chunk, 3])
-    for k in range(rows):
-        product[k] -= _sum(hermite[first + k]) * mean
-    return product, summary
+        for k in range(m):
+            low[k] = min(low[k], lows[chunk, k])
+            high[k] = max(high[k], highs[chunk, k])
+    return low, high
 
 
 @numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"}, error_model="numpy")
@@ -521,6 +571,70 @@ def basis_regression(hermite, scores, score_mean, score_std, basis_residual, lim
         return 2, triangular, empty, empty
     projection = solve_upper(hermite_triangular, basis_residual, True)
     return 0, triangular, projection, solve_upper(triangular, projection, False)
+
+
+@numba.njit(nogil=True, cache=True)
+def _upper_cholesky(gram):  # pragma: no cover
+    """Upper triangular U with ``U^T U = gram`` (upper triangle read); zeros from the first
+    pivot that is not positive."""
+    m = gram.shape[0]
+    U = np.zeros((m, m))
+    for j in range(m):
+        pivot = gram[j, j]
+        for r in range(j):
+            pivot -= U[r, j] * U[r, j]
+        if not pivot > 0.0:
+            return U, False
+        U[j, j] = np.sqrt(pivot)
+        for c in range(j + 1, m):
+            value = gram[j, c]
+            for r in range(j):
+                value -= U[r, j] * U[r, c]
+            U[j, c] = value / U[j, j]
+    return U, True
+
+
+@numba.njit(nogil=True, cache=True)
+def hermite_monomials(m, slope, intercept):  # pragma: no cover
+    """Lower triangular A (m, m) with ``(slope y + intercept)**j = sum_k A[j, k] h_k(y)`` for the
+    normalized Hermite polynomials h_k, from ``y h_k = sqrt(k + 1) h_{k+1} + sqrt(k) h_{k-1}``."""
+    A = np.zeros((m, m))
+    A[0, 0] = 1.0
+    for j in range(1, m):
+        for k in range(j):
+            # slope * y * (A[j-1, k] h_k) + intercept * A[j-1, k] h_k
+            A[j, k + 1] += slope * np.sqrt(k + 1.0) * A[j - 1, k]
+            if k:
+                A[j, k - 1] += slope * np.sqrt(float(k)) * A[j - 1, k]
+            A[j, k] += intercept * A[j - 1, k]
+    return A
+
+
+@numba.njit(nogil=True, cache=True)
+def gram_regression(gram, basis_residual, slope, intercept, limit, tolerance):  # pragma: no cover
+    """The least squares of a plain polynomial component from its pass alone.
+
+    The pass gives the Gram matrix ``F F^T`` of its Hermite rows F and their
+    products with the residual, F R.  With ``F = U^T Q`` (U the Cholesky factor
+    of the Gram matrix, Q orthonormal rows that are never formed), ``Q R = U^-T F R``;
+    the monomial rows P of the standardized score ``z = slope y + intercept``
+    (y the Hermite argument) are ``P = A F``, so ``T = Q P^T = U A^T``.  Returns
+    a status, T, the projection Q R, the coefficients ``T^-1 Q R`` and the
+    weights ``U^-1 Q R`` with ``F^T (U^-1 Q R) = Q^T Q R``, what the component
+    takes from the residual.  Status 2: the Gram matrix is not positive definite
+    or cond(U) exceeds ``limit`` (its rounding is squared), so the caller
+    orthonormalises F instead (the other arrays are zeros).
+    """
+    U, positive = _upper_cholesky(gram)
+    empty = np.zeros_like(basis_residual)
+    if not positive or not np.all(np.isfinite(U)) or condition(U) > limit:
+        return 2, U, empty, empty, empty
+    triangular = U @ hermite_monomials(gram.shape[0], slope, intercept).T
+    if not is_full_rank(triangular, tolerance):
+        return 2, triangular, empty, empty, empty
+    projection = solve_upper(U, basis_residual, True)
+    coefficient = solve_upper(triangular, projection, False)
+    return 0, triangular, projection, coefficient, solve_upper(U, projection, False)
 
 
 @numba.njit(nogil=True, cache=True)
