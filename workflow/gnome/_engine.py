@@ -7,7 +7,8 @@ n_frames) of the polynomials of its score and the projection ``M_j = Q_j R_j``
 of the residual at that step, the residual is ``R = X0 - sum_j Q_j^T M_j``
 (kept as ``sum_j F_j^T W_j`` for any basis F_j of the same polynomials).  The
 coefficients on the monomial basis ``P_j = T_j^T Q_j`` of the standardized score
-are ``B_j = T_j^-1 M_j`` (thin QR, so no normal equations).  The thin QRs are
+are ``B_j = T_j^-1 M_j`` (thin QR, or the Cholesky factor of the Gram matrix of
+a nearly orthonormal basis; never normal equations of the monomials).  The thin QRs are
 Gram-Schmidt with reorthogonalisation ("twice is enough": orthonormal to
 rounding for any basis of full numerical rank).
 
@@ -429,6 +430,7 @@ class _Residual:
         self.size += rows
 
     def fitted(self):
+        """The basis rows of the fitted components, shape (size, n_frames)."""
         return self.bases[: self.size]
 
     def offset_weights(self, vector):

@@ -551,7 +551,8 @@ def is_full_rank(triangular, tolerance):  # pragma: no cover
 
 @numba.njit(nogil=True, cache=True)
 def basis_regression(hermite, scores, score_mean, score_std, basis_residual, limit, tolerance):  # pragma: no cover
-    """The least squares of a plain polynomial component after its pass, in one call.
+    """The least squares of a plain polynomial component after its pass, in one call, where
+    the Gram matrix of its basis is too ill-conditioned for :func:`gram_regression`.
 
     ``hermite`` holds the pass's Hermite rows F (replaced by their orthonormal
     rows Q, F = T_F^T Q) and ``basis_residual`` their products with the residual,
