@@ -264,13 +264,8 @@ def score_products(X, mean, constant, direction, fitted, weights, inverse_scale,
     n, p = X.shape
     size = hermite.shape[0]
     rows = size - first
-    earlier = fitted.shape[0]
     chunks = (n + CHUNK_ROWS - 1) // CHUNK_ROWS
-    partial = np.zeros((chunks, rows, p))
-    roots = np.sqrt(np.arange(size).astype(np.float64))
-    moments = np.zeros((chunks, 4))
-    grams = np.zeros((chunks, size, size))
-    crosses = np.zeros((chunks, rows, earlier))
+    partial, moments, grams, crosses, roots = _chunk_sums(chunks, hermite, first, p, fitted)
     for chunk in numba.prange(chunks):
         # Everything written per frame is local to the chunk: neighbouring chunks on
         # other threads would otherwise share its cache lines.
@@ -339,6 +334,22 @@ def score_products(X, mean, constant, direction, fitted, weights, inverse_scale,
 
 
 @numba.njit(nogil=True, cache=True)
+def _chunk_sums(chunks, hermite, first, p, fitted):  # pragma: no cover
+    """Zeroed per-chunk sums of a polynomial pass (products, score moments, Gram matrices, products
+    with the earlier bases) and the square roots its Hermite recursion uses."""
+    size = hermite.shape[0]
+    rows = size - first
+    roots = np.sqrt(np.arange(size).astype(np.float64))
+    return (
+        np.zeros((chunks, rows, p)),
+        np.zeros((chunks, 4)),
+        np.zeros((chunks, size, size)),
+        np.zeros((chunks, rows, fitted.shape[0])),
+        roots,
+    )
+
+
+@numba.njit(nogil=True, cache=True)
 def _chunk_totals(partial, moments, grams, crosses, mean, first):  # pragma: no cover
     """The sums of a polynomial pass's chunks, added in chunk order; the products centred."""
     chunks, rows, p = partial.shape
@@ -374,17 +385,13 @@ def score_products_in_cache(X, mean, constant, direction, fitted, weights, inver
     n, p = X.shape
     size = hermite.shape[0]
     rows = size - first
-    earlier = fitted.shape[0]
     chunks = (n + chunk_rows - 1) // chunk_rows
-    partial = np.zeros((chunks, rows, p))
-    roots = np.sqrt(np.arange(size).astype(np.float64))
-    moments = np.zeros((chunks, 4))
-    grams = np.zeros((chunks, size, size))
-    crosses = np.zeros((chunks, rows, earlier))
+    partial, moments, grams, crosses, roots = _chunk_sums(chunks, hermite, first, p, fitted)
     for chunk in numba.prange(chunks):
         start = chunk * chunk_rows
         stop = min(n, start + chunk_rows)
         buffer = np.empty((chunk_rows if copy else 0, p))
+        value = np.empty(size)
         shifts = np.empty(stop - start)
         _fitted_offsets(fitted, weights, start, shifts)
         score_sum = 0.0
@@ -406,17 +413,9 @@ def score_products_in_cache(X, mean, constant, direction, fitted, weights, inver
             score_squares += score * score
             low = min(low, score)
             high = max(high, score)
-            z = score * inverse_scale
-            previous = 1.0
-            current = z
-            hermite[0, i] = 1.0
-            if size > 1:
-                hermite[1, i] = z
-            for k in range(1, size - 1):
-                following = (z * current - roots[k] * previous) / roots[k + 1]
-                hermite[k + 1, i] = following
-                previous = current
-                current = following
+            _hermite_values(score * inverse_scale, roots, value)
+            for k in range(size):
+                hermite[k, i] = value[k]
         moments[chunk, 0] = score_sum
         moments[chunk, 1] = score_squares
         moments[chunk, 2] = low
