@@ -1,5 +1,7 @@
-# The study as published: Snakemake reads this file, and checks it against
-# workflow/schemas/config.schema.yaml (every key is described there).
+# The study as published, every key given. Snakemake reads this file; the workflow checks it
+# against workflow/schemas/config.schema.yaml (every key is described there, and in
+# docs/config-reference.md). A session config of your own holds only what differs from the
+# schema's defaults: docs/configuration.md.
 
 corpus:
   # true: simulate the speaker of gnome.synth (results/corpus/); false: read `recordings`.

@@ -152,7 +152,11 @@ def test_each_frame_draws_the_sweep_positions_in_the_frontal_and_profile_views(m
     triangles = mesh_triangles(MARKERS, sweep.neutral)
     edges = mesh_edges(triangles)
     figure = SweepFigure(sweep, triangles, title="test")
-    assert [axes.get_title() for axes, *_ in figure.panels] == ["frontal (x-z)", "profile (y-z)"]
+    assert [axes.get_title() for axes, *_ in figure.panels] == ["frontal", "profile"]
+    assert [(axes.get_xlabel(), axes.get_ylabel()) for axes, *_ in figure.panels] == [
+        ("lateral (mm, + speaker's left)", "vertical (mm)"),
+        ("anterior (mm)", "vertical (mm)"),
+    ]
     for frame in (0, 5, SWEEP_FRAMES // 2, SWEEP_FRAMES - 1):
         figure.show(frame)
         points = sweep.positions[frame]
@@ -172,7 +176,8 @@ def test_two_dimensional_sweeps_are_drawn_in_one_midsagittal_panel():
     model = fitted_model(n_dims=2)
     sweep = component_sweep(model, 0, markers=MARKERS, n_dims=2)
     figure = SweepFigure(sweep, mesh_triangles(MARKERS, sweep.neutral), title="2-D")
-    assert len(figure.panels) == 1 and figure.panels[0][0].get_title() == "midsagittal (2-D)"
+    assert len(figure.panels) == 1 and figure.panels[0][0].get_title() == "midsagittal"
+    assert (figure.panels[0][0].get_xlabel(), figure.panels[0][0].get_ylabel()) == ("anterior (mm)", "vertical (mm)")
     figure.show(SWEEP_FRAMES // 2)
     np.testing.assert_allclose(np.column_stack(figure.panels[0][2].get_data()), sweep.positions[SWEEP_FRAMES // 2])
 

@@ -134,6 +134,10 @@ def test_the_page_embeds_the_encoded_utterances_the_mesh_and_the_playback_rate(s
     assert view["rate_hz"] == 50.0 and view["rate_known"] is True
     assert view["markers"] == MARKERS
     assert [p["axes"] for p in view["panels"]] == [[0, 2], [1, 2]]
+    assert [p["labels"] for p in view["panels"]] == [
+        ["lateral (mm, + speaker's left)", "vertical (mm)"],
+        ["anterior (mm)", "vertical (mm)"],
+    ]
     # Every embedded frame and every component's extremes lie inside the drawn area.
     extremes = np.zeros((6, 3))
     extremes[[0, 2, 4], [0, 1, 2]] = model.score_min_
@@ -156,7 +160,9 @@ def test_a_two_dimensional_model_gets_one_midsagittal_panel(tmp_path):
     model.save(path, markers=MARKERS, n_dims=2, extra={"model": "ema"})
     page = build_explorer(path, frames)
     view = embedded(page, "view")
-    assert view["panels"] == [{"id": "midsagittal", "title": "midsagittal (2-D)", "axes": [0, 1]}]
+    assert view["panels"] == [
+        {"id": "midsagittal", "title": "midsagittal", "axes": [0, 1], "labels": ["anterior (mm)", "vertical (mm)"]}
+    ]
     assert len(view["bounds"]) == 2
     neutral = model.inverse_transform(np.zeros((1, 3)))[0].reshape(-1, 2)
     np.testing.assert_array_equal(embedded(page, "mesh")["triangles"], face_mesh(neutral))
@@ -199,10 +205,10 @@ def page_arguments(saved):
 @pytest.mark.parametrize(
     "change, message",
     [
-        (lambda d, a: d.update(format="other"), r"explorer_page: document: not a gnome-model file"),
+        (lambda d, a: d.update(format="other"), r"explorer_page: document: format: not a gnome-model file"),
         (lambda d, a: d.update(version=2), r"format version 2 is not supported"),
-        (lambda d, a: d["components"][0].pop("coefficients"), r"malformed model file"),
-        (lambda d, a: d.update(markers=MARKERS[:-1]), r"names 7 markers for 8 markers"),
+        (lambda d, a: d["components"][0].pop("coefficients"), r"components\[0\]\.coefficients: is missing"),
+        (lambda d, a: d.update(markers=MARKERS[:-1]), r"markers: 7 markers x 3 dimensions make 21 columns, but mean has 24"),
         (lambda d, a: a.update(triangles=[[0, 1, 8]]), r"triangles must index markers 0\.\.7, got indices 0\.\.8"),
         (lambda d, a: a.update(triangles=[[0.0, 1.5, 2.0]]), r"triangles must hold integer marker indices"),
         (lambda d, a: a.update(triangles=[[0, 1]]), r"triangles must have shape \(n_triangles, 3\), got \(1, 2\)"),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import re
+import struct
 import tempfile
 import time
 from pathlib import Path
@@ -254,7 +255,8 @@ def test_vicon_csv_section_at_the_end_with_bom_and_subject_names_kept(tmp_path):
             lambda text: text.replace("Speaker:LL", "Listener:TT"),
             "marker names are repeated: TT \\(.*strip_subject=False\\)",
         ),
-        (lambda text: text.replace("2,0,11.5", "2,0,eleven"), "line 14 is not a frame of numbers"),
+        (lambda text: text.replace("2,0,11.5", "2,0,eleven"), "line 14, column 3: 'eleven' is not a number"),
+        (lambda text: text.replace("2,0,11.5", "2x,0,11.5"), "line 14, column 1: the frame '2x' is not a whole number"),
         (
             lambda text: text.replace("Trajectories\n100", "Trajectories\nfast"),
             "frame rate \\(line 9\\) 'fast' is not a positive number",
@@ -366,7 +368,8 @@ def test_unused_carstens_channel_must_be_dropped(tmp_path):
         (
             build_ag501(pos_frames(), magic=b"AG50xDATA_V002"),
             {},
-            "wrong magic line 'AG50xDATA_V002', expected 'AG50xDATA_V003'",
+            "wrong magic line, the file starts with the header line 'AG50xDATA_V002', which is not a known "
+            "\\.pos version \\(known: 'AG50xDATA_V003' \\(AG501\\); AG500 files have no header\\)",
         ),
         (build_ag501(pos_frames()).replace(b"NumberOfChannels", b"Channels"), {}, "the header lacks NumberOfChannels"),
         (build_ag501(pos_frames(), rate="fast"), {}, "SamplingFrequencyHz 'fast' is not a positive number"),
@@ -554,6 +557,85 @@ def test_matfile_parser_refuses_sparse_arrays():
     scipy.io.savemat(stream, {"grid": scipy.sparse.eye(3, format="csc")})
     with pytest.raises(MatFileError, match="sparse arrays are not supported"):
         load_mat(stream.getvalue())
+
+
+@pytest.mark.parametrize("compress", [False, True])
+def test_matfile_char_arrays_agree_with_scipy(compress):
+    import io
+
+    rows = np.array(["abc", "déf", "g  "])
+    stream = io.BytesIO()
+    scipy.io.savemat(stream, {"one": "héllo wörld", "rows": rows, "empty": ""}, do_compression=compress)
+    ours = load_mat(stream.getvalue())
+    theirs = scipy.io.loadmat(stream, chars_as_strings=True)
+    assert ours["one"] == "héllo wörld" == theirs["one"][0]
+    assert isinstance(ours["rows"], np.ndarray) and ours["rows"].dtype.kind == "U"
+    assert ours["rows"].tolist() == theirs["rows"].tolist() == ["abc", "déf", "g  "]
+    assert ours["empty"] == ""
+
+
+def test_matfile_char_codes_that_are_no_characters_become_replacement_characters():
+    from gnome.formats.matfile import REPLACEMENT_CHARACTER
+
+    codes = np.array([65, 0xD800, 0x110000, 66], dtype="<u4")  # A, a lone surrogate, past U+10FFFF, B
+    content = (
+        struct.pack("<II", 6, 8)
+        + struct.pack("<II", 4, 0)
+        + struct.pack("<II", 5, 8)
+        + struct.pack("<ii", 1, 4)
+        + struct.pack("<II", 1, 1)
+        + b"t\0\0\0\0\0\0\0"
+        + struct.pack("<II", 18, 16)
+        + codes.tobytes()
+    )
+    header = b"MATLAB 5.0 MAT-file".ljust(116, b" ") + bytes(8) + struct.pack("<H", 0x0100) + b"IM"
+    data = header + struct.pack("<II", 14, len(content)) + content
+    assert load_mat(data)["t"] == "A" + chr(REPLACEMENT_CHARACTER) * 2 + "B"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(alphabet="0123456789+-.eE_x inf\u0661", max_size=8))
+def test_decimal_cells_follow_the_decimal_grammar_only(text):
+    from gnome.formats._common import decimal
+
+    grammar = re.fullmatch(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?", text, flags=re.ASCII)
+    expected = grammar is not None and np.isfinite(float(text))
+    try:
+        value = decimal(text)
+    except ValueError:
+        assert not expected
+    else:
+        assert expected and value == float(text)
+
+
+@settings(max_examples=500, deadline=None)
+@given(
+    cells=st.lists(st.text(alphabet="019+-.eE_ xn", max_size=6), min_size=1, max_size=5),
+    missing=st.sampled_from([("", "nan"), ("nan",), ("", "-1"), ()]),
+)
+def test_the_quick_way_through_cells_gives_what_parse_cell_gives(cells, missing):
+    from gnome.formats._common import parse_cell, quick_cells
+
+    quick = quick_cells(",".join(cells), cells, missing)
+    try:
+        slow = [parse_cell(cell, missing) for cell in cells]
+    except ValueError:
+        assert quick is None
+    else:
+        assert quick is None or np.array_equal(quick, slow, equal_nan=True)
+
+
+@settings(max_examples=300, deadline=None)
+@given(text=st.text(alphabet="ab \r\n\x0b\u2028", max_size=40), chunk=st.integers(1, 8))
+def test_lines_are_split_as_splitlines_splits_them_a_chunk_at_a_time(text, chunk):
+    import gnome.formats._common as common
+
+    original = common.LINE_CHUNK_CHARACTERS
+    common.LINE_CHUNK_CHARACTERS = chunk
+    try:
+        assert list(common.iter_lines(text)) == list(enumerate(text.splitlines(), start=1))
+    finally:
+        common.LINE_CHUNK_CHARACTERS = original
 
 
 # ------------------------------------------------------------------------- tables

@@ -265,6 +265,11 @@ def test_marker_layout_draws_every_marker_and_marks_references():
     assert "head reference" in legend_texts
     assert frontal.get_aspect() == 1.0 and profile.get_aspect() == 1.0
     assert frontal.get_ylim() == profile.get_ylim()
+    # Labelled by anatomical direction.
+    assert frontal.get_title() == "frontal, facing the speaker"
+    assert profile.get_title() == "profile, from the speaker's left"
+    assert (frontal.get_xlabel(), frontal.get_ylabel()) == ("lateral (mm, + speaker's left)", "vertical (mm)")
+    assert (profile.get_xlabel(), profile.get_ylabel()) == ("anterior (mm)", "vertical (mm)")
 
 
 def test_marker_layout_refuses_unknown_reference_and_shape_mismatch():
@@ -293,7 +298,7 @@ def test_marker_layout_of_2d_data_is_one_midsagittal_panel():
     assert len(figure.axes) == 1
     axes = figure.axes[0]
     lines = lines_by_label(axes)
-    # x is the first coordinate, y the second, as given.
+    # Anterior (column 0) across, vertical (column 1) up.
     np.testing.assert_allclose(lines["head reference"].get_xdata(), EMA_POSITIONS[[0], 0], atol=ATOL)
     np.testing.assert_allclose(lines["head reference"].get_ydata(), EMA_POSITIONS[[0], 1], atol=ATOL)
     np.testing.assert_allclose(lines["face marker"].get_xdata(), EMA_POSITIONS[1:, 0], atol=ATOL)
@@ -306,9 +311,9 @@ def test_marker_layout_of_2d_data_is_one_midsagittal_panel():
     edges = face[plots.mesh_edges(plots.face_mesh(EMA_POSITIONS[face]))]
     mesh = next(collection for collection in axes.collections if collection.get_label() == "_mesh")
     np.testing.assert_allclose(np.array(mesh.get_segments()), EMA_POSITIONS[edges], atol=ATOL)
-    assert axes.get_title() == "midsagittal (2-D)"
-    assert axes.get_xlabel() == "first coordinate (mm)"
-    assert axes.get_ylabel() == "second coordinate (mm)"
+    assert axes.get_title() == "midsagittal"
+    assert axes.get_xlabel() == "anterior (mm)"
+    assert axes.get_ylabel() == "vertical (mm)"
     assert axes.get_aspect() == 1.0
     assert legend_texts(figure) == ["face marker", "head reference"]
     assert figure.get_suptitle() == "Marker layout: 8 markers, mean positions"
@@ -411,10 +416,10 @@ def test_extremes_of_2d_data_draw_one_midsagittal_panel_per_row():
             np.testing.assert_allclose(markers[label].get_xdata(), points[:, 0], atol=ATOL)
             np.testing.assert_allclose(markers[label].get_ydata(), points[:, 1], atol=ATOL)
         assert name in [text.get_text() for text in axes.texts]
-        assert axes.get_ylabel() == "second coordinate (mm)"
+        assert axes.get_ylabel() == "vertical (mm)"
         assert axes.get_aspect() == 1.0
-    assert figure.axes[0].get_title() == "midsagittal (2-D)"
-    assert [axes.get_xlabel() for axes in figure.axes] == ["", "", "first coordinate (mm)"]
+    assert figure.axes[0].get_title() == "midsagittal"
+    assert [axes.get_xlabel() for axes in figure.axes] == ["", "", "anterior (mm)"]
     # The same limits in every row, so movements compare between rows.
     assert len({(axes.get_xlim(), axes.get_ylim()) for axes in figure.axes}) == 1
     assert legend_texts(figure) == ["neutral", "minimum score", "maximum score"]
@@ -541,7 +546,8 @@ def test_marker_error_map_of_2d_data_is_one_midsagittal_panel():
     np.testing.assert_allclose(scatter.get_array(), MARKER_ERRORS, atol=ATOL)
     assert [c.get_label() for c in panel.collections if c.get_label() == "_near side on top"] == []
     assert sorted(text.get_text() for text in panel.texts) == sorted(EMA_MARKERS)
-    assert panel.get_title() == "midsagittal (2-D)"
+    assert panel.get_title() == "midsagittal"
+    assert (panel.get_xlabel(), panel.get_ylabel()) == ("anterior (mm)", "vertical (mm)")
     assert panel.get_aspect() == 1.0
     assert "mm" in colorbar.get_ylabel()
 

@@ -9,17 +9,21 @@ import yaml
 from gnome import Model
 from gnome.align import align_heads
 from gnome.clean import clean_session
-from gnome.evaluate import model_metrics, paper_claims
+from gnome.evaluate import heldout_claims, model_metrics, paper_claims
 from gnome.study import fit_study_model
 from gnome.synth import simulate_corpus
 from gnome.validation import (
     CROSS_VALIDATION_COLUMNS,
+    HELDOUT_TABLE_COLUMNS,
     POOLED,
     bootstrap_claims,
+    check_scheme_names,
     claim_margins,
     cross_validate,
     held_out_metrics,
+    plan_folds,
     utterance_folds,
+    validate_session,
     vowel_groups,
 )
 
@@ -406,3 +410,131 @@ def test_bootstrap_refuses_bad_arguments(session, fit_spy, models, kwargs, messa
     with pytest.raises(ValueError, match=message):
         bootstrap_claims(session["coords"], session["markers"], session["utterance"], models=models, **kwargs)
     assert fit_spy == []
+
+
+# --------------------------------------------------------------------------- a session as config asks
+
+
+def test_k_larger_than_the_utterances_gives_one_fold_per_utterance_and_says_so():
+    labels = frame_labels({"0021": 40, "0022": 35, "1e3": 30})
+    plan = plan_folds(labels, scheme="k-fold", k=5, seed=0)
+    assert plan.possible and len(plan.folds) == 3
+    assert sorted(name for fold in plan.folds for name in fold.test) == ["0021", "0022", "1e3"]
+    assert all(len(fold.test) == 1 for fold in plan.folds)
+    assert plan.note == (
+        "k-fold: 3 folds of one utterance each (validation.k is 5, but the session has 3 utterances after cleaning)"
+    )
+    # k within the utterances: the folds of utterance_folds, unchanged.
+    exact = plan_folds(labels, scheme="k-fold", k=2, seed=4)
+    assert list(exact.folds) == utterance_folds(labels, scheme="k-fold", k=2, seed=4)
+    assert exact.note == "k-fold: 2 folds of whole utterances (seed 4)"
+
+
+@pytest.mark.parametrize("scheme", ["k-fold", "leave-one-utterance-out", "leave-one-vowel-out"])
+def test_a_session_of_one_utterance_has_no_folds_and_says_why(scheme):
+    plan = plan_folds(["a-d-a"] * 50, scheme=scheme, k=5)
+    assert not plan.possible and plan.folds == ()
+    assert plan.note == (
+        "not possible: the session has one utterance ('a-d-a') after cleaning, and held-out evaluation needs 2 or more"
+    )
+
+
+def test_leave_one_vowel_out_refuses_names_that_are_not_vcv_before_any_work():
+    message = (
+        r"config validation.scheme: leave-one-vowel-out needs utterances named vowel-consonant-vowel "
+        r"\(like 'a-sh-a'\), and utterance '0021' is not; choose validation.scheme k-fold or leave-one-utterance-out"
+    )
+    with pytest.raises(ValueError, match=message):
+        plan_folds(["a-d-a", "0021"], scheme="leave-one-vowel-out")
+    with pytest.raises(ValueError, match=message):
+        check_scheme_names(["a-d-a", "0021"], "leave-one-vowel-out")
+    check_scheme_names(["0021", "0022"], "k-fold")  # other schemes ask nothing of the names
+    with pytest.raises(ValueError, match=r"config validation.scheme: 'bootstrap' is not one of k-fold, "):
+        check_scheme_names(["a-d-a"], "bootstrap")
+
+
+def test_leave_one_vowel_out_with_one_vowel_context_is_not_possible_and_names_the_remedy():
+    plan = plan_folds(["a-d-a", "a-p-a", "a-l-a"], scheme="leave-one-vowel-out")
+    assert not plan.possible
+    assert plan.note.startswith("not possible: leave-one-vowel-out needs 2 or more vowel contexts, and all 3 ")
+    assert "context 'a'" in plan.note and "choose validation.scheme k-fold" in plan.note
+    two = plan_folds(["a-d-a", "i-d-i", "a-p-a"], scheme="leave-one-vowel-out")
+    assert [fold.name for fold in two.folds] == ["a", "i"]
+    assert two.note == "leave-one-vowel-out: 2 folds, one per vowel context (a, i)"
+
+
+def test_plan_folds_refuses_a_bad_k():
+    with pytest.raises(ValueError, match=r"config validation.k must be an integer of at least 2, got 1"):
+        plan_folds(["a-d-a", "i-d-i"], scheme="k-fold", k=1)
+
+
+@pytest.fixture(scope="module")
+def one_utterance(session):
+    keep = session["utterance"] == "a-d-a"
+    return {"coords": session["coords"][keep], "markers": session["markers"], "utterance": session["utterance"][keep]}
+
+
+def test_validate_session_of_one_utterance_reports_held_out_as_not_possible(one_utterance):
+    coords, markers, utterance = one_utterance["coords"], one_utterance["markers"], one_utterance["utterance"]
+    plan = plan_folds(utterance, scheme="k-fold", k=5)
+    heldout, bootstrap = validate_session(
+        coords, markers, utterance, models=MODELS, plan=plan, n_components=6, n_boot=50, seed=0
+    )
+    assert list(heldout.columns) == list(HELDOUT_TABLE_COLUMNS)
+    assert len(heldout) == 4 * 6 and (heldout["fold"] == POOLED).all()
+    assert heldout["model"].tolist() == [m for m in MODELS for _ in range(6)]
+    assert (heldout["n_folds"] == 0).all() and (heldout["n_test_frames"] == 0).all()
+    assert heldout["variance_explained"].isna().all() and heldout["mean_marker_error_mm"].isna().all()
+    assert (heldout["note"] == plan.note).all()
+    # No resamples, but the margins of the claims on the session itself, as the metrics give them.
+    assert (bootstrap["n_boot"] == 0).all()
+    assert bootstrap[["margin_p2_5", "margin_p97_5", "share_holds"]].isna().all().all()
+    assert bootstrap["note"].iloc[0].startswith("not possible: the session has one utterance ('a-d-a')")
+    metrics = pd.concat(
+        [
+            model_metrics(fit_study_model(coords, markers, n_components=6, **settings)[0], coords, name=name)
+            for name, settings in MODELS.items()
+        ],
+        ignore_index=True,
+    )
+    margins = claim_margins(metrics, components=6)
+    np.testing.assert_allclose(bootstrap["margin"], margins["margin"], rtol=1e-9, atol=1e-12)
+
+    # The claims: in-sample columns as always, held-out columns saying why there are none.
+    claims = heldout_claims(paper_claims(metrics, components=6), heldout, bootstrap, components=6)
+    in_sample = paper_claims(metrics, components=6)
+    assert claims["holds"].tolist() == in_sample["holds"].tolist()
+    assert claims["numbers"].tolist() == in_sample["numbers"].tolist()
+    assert (claims["heldout_holds"] == "not possible").all()
+    assert (claims["heldout_numbers"] == plan.note).all()
+    assert claims["heldout_numbers"].str.startswith("not possible: the session has one utterance").all()
+    assert (claims["bootstrap_n_boot"] == 0).all() and claims["share_holds"].isna().all()
+    assert claims["bootstrap_note"].str.contains("a bootstrap over utterances needs 2 or more").all()
+
+
+def test_validate_session_with_too_large_a_k_cross_validates_on_one_fold_per_utterance(session):
+    keep = np.isin(session["utterance"], ["a-d-a", "i-p-i", "u-l-u"])
+    coords, markers, utterance = session["coords"][keep], session["markers"], session["utterance"][keep]
+    plan = plan_folds(utterance, scheme="k-fold", k=5, seed=0)
+    models = {name: MODELS[name] for name in MODELS}
+    heldout, bootstrap = validate_session(
+        coords, markers, utterance, models=models, plan=plan, n_components=6, n_boot=3, seed=1
+    )
+    assert (heldout["n_folds"] == 3).all() and (heldout["scheme"] == "k-fold").all()
+    expected = cross_validate(coords, markers, utterance, folds=plan.folds, n_components=6, **MODELS["guided-cubic"])
+    ours = heldout[heldout["model"] == "guided-cubic"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(ours[list(CROSS_VALIDATION_COLUMNS)], expected)
+    pd.testing.assert_frame_equal(
+        bootstrap.drop(columns="note"), bootstrap_claims(coords, markers, utterance, models=MODELS, n_boot=3, seed=1)
+    )
+    assert bootstrap["note"].iloc[0] == "3 resamples of the session's 3 utterances (seed 1)"
+    metrics = pd.concat(
+        [
+            model_metrics(fit_study_model(coords, markers, n_components=6, **settings)[0], coords, name=name)
+            for name, settings in MODELS.items()
+        ],
+        ignore_index=True,
+    )
+    claims = heldout_claims(paper_claims(metrics, components=6), heldout, bootstrap, components=6)
+    assert claims["heldout_holds"].map(type).eq(bool).all()
+    assert (claims["heldout_note"] == plan.note).all()

@@ -278,17 +278,16 @@ def test_own_recordings_run_without_ground_truth(tmp_path):
     assert "24 frames" in log and "2 triangles" in log
 
 
-def test_a_guide_marker_missing_from_the_data_stops_the_run_and_names_it(tmp_path):
+def test_a_guide_marker_missing_from_the_data_stops_the_run_before_work_and_names_it(tmp_path):
     directory = own_session(tmp_path / "bad", guide_markers=["CHN", "CHIN2"])
     done = snakemake(directory)
     assert done.returncode != 0
-    # Snakemake prints the failed job's log, and keeps it in the run's log file; when several
-    # jobs are running as it stops, its own output may end before the log is printed.
-    run_logs = "".join(path.read_text() for path in (directory / ".snakemake/log").glob("*.snakemake.log"))
-    assert "guide set 'paper', component 'jaw open/close': marker 'CHIN2' is not in the data" in done.stderr + run_logs
-    assert not list((directory / "results/models").glob("guided-*.json"))
-    # What did not depend on the guide set was finished and kept.
-    assert (directory / "results/aligned/frames.npz").exists()
+    assert (
+        "config guide_sets.paper[0] 'jaw open/close': marker 'CHIN2' is not in the recordings"
+        in done.stdout + done.stderr
+    )
+    # Checked against the recordings when the workflow starts: nothing ran.
+    assert not (directory / "results").exists()
 
 
 def test_a_guide_set_that_does_not_exist_is_refused_at_start(tmp_path):

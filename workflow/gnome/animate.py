@@ -9,15 +9,17 @@ back, every other component at zero score, and decodes each frame with
 so frame 0 sits exactly at the minimum, frame ``n_frames / 2`` exactly at the maximum, the motion
 slows down at both ends, and the last frame leads smoothly back into the first (a loop).
 
-The same sweep is drawn as a GIF (:func:`animation_images`, :func:`write_gif`): frontal (x-z)
-and profile (y-z) views side by side for 3-D data, one midsagittal panel for 2-D data, the mesh
+The same sweep is drawn as a GIF (:func:`animation_images`, :func:`write_gif`): frontal
+(lateral-vertical) and profile (anterior-vertical) views side by side for 3-D data, one
+midsagittal panel (anterior-vertical) for 2-D data, axes labelled by direction, the mesh
 over the markers drawn at each frame over the neutral face (every score zero) in grey. And it is
 written as a marker recording (:func:`sweep_recording`, then :func:`gnome.io.write_c3d` or
 :func:`gnome.io.write_trc`) with the model's marker names, at the GIF's frame rate, so it plays
 in Mokka, Blender or Vicon tools.
 
-Coordinates are the model's: mm, in the head frame the model was fitted in (x lateral, y
-anterior, z vertical for the study's face data).
+Coordinates are the model's: mm, in the head frame the model was fitted in, in the anatomical
+frame of :mod:`gnome.axes` (lateral + towards the speaker's left, anterior, vertical; 2-D:
+anterior, vertical).
 
 matplotlib and Pillow are imported only by the functions that draw, so the workflow can name
 its animation files (:func:`component_slug`) without loading them.
@@ -32,6 +34,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from .files import read_triangles
 
 __all__ = [
     "FRAME_DURATION_MS",
@@ -205,9 +209,10 @@ def mesh_triangles(markers: Sequence[str], neutral, triangles=None, *, setting: 
         The model's marker names, in column order.
     neutral : array_like, shape (n_markers, 3) or (n_markers, 2)
         Neutral marker positions (mm); without ``triangles`` the mesh is
-        :func:`gnome.plots.face_mesh` of their frontal (x-z) view, or of the plane of 2-D data.
-    triangles : sequence of [str, str, str], optional
-        Triangles by marker names, e.g. from config; each name must be one of ``markers``.
+        :func:`gnome.plots.face_mesh` of their frontal (lateral-vertical) view, or of the plane of 2-D data.
+    triangles : sequence of [str, str, str], or str or path, optional
+        Triangles by marker names, e.g. from config, or a triangle file
+        (:func:`gnome.files.read_triangles`); each name must be one of ``markers``.
     setting : str
         What the triangle list is called in error messages.
 
@@ -227,7 +232,9 @@ def mesh_triangles(markers: Sequence[str], neutral, triangles=None, *, setting: 
 
         frontal = neutral[:, [0, 2]] if neutral.shape[1] == 3 else neutral
         return face_mesh(frontal)
-    if isinstance(triangles, (str, bytes)):
+    if isinstance(triangles, (str, os.PathLike)):
+        triangles = read_triangles(triangles, markers=markers)
+    if isinstance(triangles, bytes):
         raise ValueError(f"{setting}: must be a list of [marker, marker, marker], got {triangles!r}")
     index = {name: position for position, name in enumerate(markers)}
     result = []
@@ -258,10 +265,13 @@ def sweep_recording(sweep: Sweep, *, source: str | None = None):
 # Drawing
 # --------------------------------------------------------------------------------------------
 
-_VIEWS_3D = (((0, 2), "frontal (x-z)"), ((1, 2), "profile (y-z)"))
-_VIEWS_2D = (((0, 1), "midsagittal (2-D)"),)
-_AXIS_LABELS_3D = {0: "x (mm)", 1: "y (mm)", 2: "z (mm)"}
-_AXIS_LABELS_2D = {0: "first coordinate (mm)", 1: "second coordinate (mm)"}
+def _views_and_labels(n_dims: int):
+    """The panels ((horizontal, vertical) columns, title) and axis labels of n_dims-D sweeps, as the figures have them."""
+    from .plots import AXIS_LABELS_2D, AXIS_LABELS_3D, FRONTAL_TITLE, MIDSAGITTAL_TITLE, PROFILE_TITLE
+
+    if n_dims == 2:
+        return (((0, 1), MIDSAGITTAL_TITLE),), AXIS_LABELS_2D
+    return (((0, 2), FRONTAL_TITLE), ((1, 2), PROFILE_TITLE)), AXIS_LABELS_3D
 
 
 def _limits(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
@@ -273,8 +283,8 @@ def _limits(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
 class SweepFigure:
     """A figure that shows one frame of a sweep at a time.
 
-    3-D sweeps get a frontal (x-z) and a profile (y-z) panel side by side, 2-D sweeps one
-    midsagittal panel. Each panel holds the mesh at the neutral face (grey,
+    3-D sweeps get a frontal (lateral-vertical) and a profile (anterior-vertical) panel side by
+    side, 2-D sweeps one midsagittal (anterior-vertical) panel. Each panel holds the mesh at the neutral face (grey,
     :class:`~matplotlib.collections.LineCollection` labelled "neutral"), the mesh at the current
     frame (labelled "mesh") and the markers at the current frame (the Line2D labelled
     "markers"). Axis limits cover every frame and stay fixed, so the motion is seen against a
@@ -301,9 +311,7 @@ class SweepFigure:
         self.sweep = sweep
         self.dpi = float(dpi)
         self.edges = mesh_edges(_as_triangles(triangles, "SweepFigure", len(sweep.markers)))
-        planar = sweep.n_dims == 2
-        self.views = _VIEWS_2D if planar else _VIEWS_3D
-        labels = _AXIS_LABELS_2D if planar else _AXIS_LABELS_3D
+        self.views, labels = _views_and_labels(sweep.n_dims)
         everything = np.concatenate([sweep.neutral[None], sweep.positions]).reshape(-1, sweep.n_dims)
         limits = {axis: _limits(everything[:, axis]) for axis in range(sweep.n_dims)}
         up = sweep.n_dims - 1

@@ -952,6 +952,7 @@ def clean_session(
     recordings,
     *,
     max_gap,
+    reference_markers=(),
     keep_markers=(),
     drop_markers=(),
     keep_utterances=(),
@@ -972,7 +973,8 @@ def clean_session(
     recordings : dict of utterance name -> gnome.io.Recording, one session
         (all with the same markers, dimensions and frame rate)
     max_gap : int, longest gap in frames filled by interpolation
-    keep_markers, drop_markers : markers forced in (the head reference markers) or out
+    reference_markers : the head reference markers, always kept (forced in like ``keep_markers``)
+    keep_markers, drop_markers : markers forced in or out
     keep_utterances, drop_utterances : utterances forced in or out
     fill_method : ``"cubic"`` (not-a-knot spline) or ``"pchip"``, see :func:`fill_gaps`
     remove_spikes : bool, whether to remove spikes (:func:`find_spikes`) before filling
@@ -1009,6 +1011,16 @@ def clean_session(
                 f"{recording.source or name}: {np.shape(recording.coords)[2:]} coordinates per marker, "
                 f"{first.source or names[0]} has {n_dims}"
             )
+    reference_markers = list(dict.fromkeys(reference_markers))
+    absent = [m for m in reference_markers if m not in markers]
+    if absent:
+        raise ValueError(
+            f"head reference markers {absent} are not in the recordings (markers are: {', '.join(markers)})"
+        )
+    both = [m for m in reference_markers if m in drop_markers]
+    if both:
+        raise ValueError(f"head reference markers {both} are always kept, but are also to drop (drop_markers)")
+    forced_markers = list(dict.fromkeys([*reference_markers, *keep_markers]))
     if fill_method not in FILL_METHODS:
         raise ValueError(f"fill_method must be one of {', '.join(map(repr, FILL_METHODS))}, got {fill_method!r}")
     if selection_method not in SELECTION_METHODS:
@@ -1057,7 +1069,7 @@ def clean_session(
         frames,
         markers,
         names,
-        keep_markers=keep_markers,
+        keep_markers=forced_markers,
         drop_markers=drop_markers,
         keep_utterances=keep_utterances,
         drop_utterances=drop_utterances,
@@ -1066,8 +1078,9 @@ def clean_session(
     )
     if not selection.utterances or not selection.markers:
         raise ValueError(
-            "no utterance has all of the markers to keep complete after filling gaps of up to "
-            f"{max_gap} frames (markers to keep: {', '.join(keep_markers) or 'none'})"
+            "no utterance has all of the head reference markers and markers to keep complete after "
+            f"filling gaps of up to {max_gap} frames (head reference markers: "
+            f"{', '.join(reference_markers) or 'none'}; markers to keep: {', '.join(keep_markers) or 'none'})"
         )
     index = [markers.index(m) for m in selection.markers]
     coords = np.concatenate([filled_coords[u][:, index, :] for u in selection.utterances])

@@ -254,27 +254,52 @@ def combine_sweep(tables, combinations):
     return pd.concat(parts, ignore_index=True)
 
 
+#: What the held-out columns of :func:`heldout_claims` hold when the session cannot be split.
+NOT_POSSIBLE = "not possible"
+
+
+def _note(table):
+    """The one note of a table (its ``note`` column, the same on every row), or ""."""
+    if "note" not in table.columns or table.empty:
+        return ""
+    notes = list(dict.fromkeys(table["note"].fillna("").astype(str)))
+    return "; ".join(note for note in notes if note)
+
+
 def heldout_claims(claims, heldout, bootstrap, *, components=6, tolerance=0.02, relative_threshold=0.5):
     """The claims table with the held-out version of every claim and its bootstrap interval.
 
     claims : :func:`paper_claims` on the in-sample metrics
     heldout : per-fold held-out measures of the four models (column ``model``;
-        fold ``"pooled"`` rows are used), as :func:`gnome.study.evaluate_combination` gives
-    bootstrap : :func:`gnome.validation.bootstrap_claims`
+        fold ``"pooled"`` rows are used), as :func:`gnome.validation.validate_session`
+        gives them (``heldout.csv``), optionally with ``n_folds`` and ``note``
+    bootstrap : :func:`gnome.validation.bootstrap_claims`, optionally with ``note``
     Adds ``heldout_numbers`` and ``heldout_holds`` (the claim checked on the pooled
     held-out measures; component shares derived from the cumulative variance
-    explained), and ``margin``, ``margin_p2_5``, ``margin_p97_5``, ``share_holds``.
+    explained), ``heldout_note`` (how the session was split), ``margin``,
+    ``margin_p2_5``, ``margin_p97_5``, ``share_holds``, ``bootstrap_n_boot`` and
+    ``bootstrap_note``.  When the held-out table has no folds (``n_folds`` 0: a
+    session of one utterance), ``heldout_holds`` is ``"not possible"`` and
+    ``heldout_numbers`` the reason; the in-sample columns are as always.
     """
     from .study import with_shares
 
-    pooled = heldout[heldout["fold"].astype(str) == "pooled"]
-    table = pd.concat([with_shares(rows) for _, rows in pooled.groupby("model", sort=False)], ignore_index=True)
-    held = paper_claims(table, components=components, tolerance=tolerance, relative_threshold=relative_threshold)
-    held = held.set_index("claim")
     out = claims.copy()
-    out["heldout_numbers"] = out["claim"].map(held["numbers"])
-    out["heldout_holds"] = out["claim"].map(held["holds"])
+    note = _note(heldout)
+    no_folds = "n_folds" in heldout.columns and bool((pd.to_numeric(heldout["n_folds"]) == 0).all())
+    if no_folds:
+        out["heldout_numbers"] = note or f"{NOT_POSSIBLE}: the held-out table has no folds"
+        out["heldout_holds"] = NOT_POSSIBLE
+    else:
+        pooled = heldout[heldout["fold"].astype(str) == "pooled"]
+        table = pd.concat([with_shares(rows) for _, rows in pooled.groupby("model", sort=False)], ignore_index=True)
+        held = paper_claims(table, components=components, tolerance=tolerance, relative_threshold=relative_threshold)
+        held = held.set_index("claim")
+        out["heldout_numbers"] = out["claim"].map(held["numbers"])
+        out["heldout_holds"] = out["claim"].map(held["holds"])
+    out["heldout_note"] = note
     intervals = bootstrap.set_index("claim")
     for column in ("margin", "margin_p2_5", "margin_p97_5", "share_holds", "n_boot"):
         out[f"bootstrap_{column}" if column == "n_boot" else column] = out["claim"].map(intervals[column])
+    out["bootstrap_note"] = _note(bootstrap)
     return out

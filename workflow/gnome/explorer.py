@@ -14,8 +14,9 @@ and no server: the JavaScript, the styles and every number are inline.
 
 The page has a slider per component (labelled with the component's name, spanning its training
 score range, with the component's own share of the variance and the cumulative share beside
-it), the mesh drawn frontal (x-z) and profile (y-z) or, for 2-D data, in one midsagittal
-panel, and a play button that animates the chosen utterance's encoded trajectory. For tests
+it), the mesh drawn frontal (lateral against vertical) and profile (anterior against
+vertical) or, for 2-D data, in one midsagittal panel (anterior against vertical), each panel
+captioned with its directions, and a play button that animates the chosen utterance's encoded trajectory. For tests
 and for scripting it exposes ``window.gnomeExplorer``: ``positions()`` (the decoded marker
 coordinates currently drawn, n_markers lists of n_dims numbers), ``scores()``,
 ``setScores([...])``, ``decode([...])``, ``state()`` (scores, positions, utterance and frame
@@ -33,8 +34,16 @@ from importlib import resources
 
 import numpy as np
 
+from .animate import mesh_triangles
 from .model import Model
-from .plots import _as_triangles, face_mesh
+from .plots import (
+    AXIS_LABELS_2D,
+    AXIS_LABELS_3D,
+    FRONTAL_TITLE,
+    MIDSAGITTAL_TITLE,
+    PROFILE_TITLE,
+    _as_triangles,
+)
 
 __all__ = ["DEFAULT_MAX_FRAMES", "PLAYBACK_RATE_HZ", "build_explorer", "explorer_page", "trajectories_from_frames"]
 
@@ -185,12 +194,17 @@ def explorer_page(document, *, triangles, trajectories, rate_hz=None, title=None
     title = str(title) if title is not None else f"{name}: explorer"
 
     if n_dims == 3:
+        labels = AXIS_LABELS_3D
         panels = [
-            {"id": "frontal", "title": "frontal (x-z)", "axes": [0, 2]},
-            {"id": "profile", "title": "profile (y-z)", "axes": [1, 2]},
+            {"id": "frontal", "title": FRONTAL_TITLE, "axes": [0, 2]},
+            {"id": "profile", "title": PROFILE_TITLE, "axes": [1, 2]},
         ]
     else:
-        panels = [{"id": "midsagittal", "title": "midsagittal (2-D)", "axes": [0, 1]}]
+        labels = AXIS_LABELS_2D
+        panels = [{"id": "midsagittal", "title": MIDSAGITTAL_TITLE, "axes": [0, 1]}]
+    for panel in panels:
+        # What each drawn axis is, in anatomical directions: horizontal first, then vertical.
+        panel["labels"] = [labels[axis] for axis in panel["axes"]]
     view = {
         "bounds": _bounds(model, checked, n_markers, n_dims),
         "panels": panels,
@@ -273,13 +287,15 @@ def trajectories_from_frames(model: Model, coords, utterance, frame, *, max_fram
     return [(name, frame[rows].astype(np.int64), model.transform(flat[rows])) for name, rows in chosen]
 
 
-def build_explorer(model_path, frames, *, max_frames: int = DEFAULT_MAX_FRAMES) -> str:
+def build_explorer(model_path, frames, *, max_frames: int = DEFAULT_MAX_FRAMES, mesh=None) -> str:
     """The explorer page of the model file ``model_path`` with trajectories from ``frames``.
 
     ``frames`` is a frames file as :func:`gnome.files.load_frames` reads it (the data the model
     was fitted on, or other frames of its markers in its head frame); its ``rate_hz``, when it
-    has one, sets the playback rate. The mesh is :func:`gnome.plots.face_mesh` of the neutral
-    face (every score zero) in the frontal view, or in the plane of 2-D data, as in Figure 3.
+    has one, sets the playback rate. The mesh is ``mesh`` (triangles by marker names, or a
+    triangle file, as :func:`gnome.animate.mesh_triangles` takes them) or, by default,
+    :func:`gnome.plots.face_mesh` of the neutral face (every score zero) in the frontal view,
+    or in the plane of 2-D data, as in Figure 3.
     """
     with open(model_path, encoding="utf-8") as stream:
         try:
@@ -294,7 +310,7 @@ def build_explorer(model_path, frames, *, max_frames: int = DEFAULT_MAX_FRAMES) 
             f"{model_path}: the model's markers {document['markers']} are not those of the frames ({markers})"
         )
     neutral = model.inverse_transform(np.zeros((1, len(model.directions_))))[0].reshape(n_markers, model.n_dims_)
-    triangles = face_mesh(neutral[:, [0, 2]] if model.n_dims_ == 3 else neutral)
+    triangles = mesh_triangles(markers, neutral, mesh)
     trajectories = trajectories_from_frames(
         model, frames["coords"], frames["utterance"], frames["frame"], max_frames=max_frames
     )

@@ -16,7 +16,9 @@ the data instead.
     principal direction of the residual, found one group at a time.
 
 Both work on aligned coordinates, shape (n_frames, n_markers, n_dims), whose
-columns are ``marker * n_dims + axis`` as in :mod:`gnome.model`.
+columns are ``marker * n_dims + axis`` as in :mod:`gnome.model`.  Axis letters
+of candidates name anatomical directions (:func:`gnome.model.guide_columns`):
+x lateral, y anterior, z vertical; 2-D (midsagittal) data have y and z only.
 
 References: Lucero, J. C. and Munhall, K. G. (2008), "Analysis of facial motion
 patterns during speech using a matrix factorization algorithm", J. Acoust. Soc.

@@ -37,6 +37,16 @@ are parsed by this package's own code (:mod:`gnome.formats.c3d`,
 :mod:`gnome.formats.matfile`) rather than by ezc3d or ``scipy.io.loadmat``: both of
 those crash the interpreter (segmentation fault) or never return on a few percent
 of files with a single corrupted byte.
+
+Limits. A reader builds at most 32 bytes of values per byte of the file it reads
+and at most 1 GiB in all (:func:`gnome.formats._common.decoded_limit`); every size
+a file declares is checked against that before anything of that size is
+allocated, so a decompression bomb or a header that announces billions of frames
+is refused in milliseconds. Files over 1 GiB are refused before they are read.
+Text cells are decimal numbers only (Python's ``float`` would also take ``1_0``,
+``inf`` and non-ASCII digits). A read's memory is the file's bytes, what a
+compressed file inflates to, and about twice the returned coordinates; the limits
+and the formats are described in ``docs/formats.md``.
 """
 
 from __future__ import annotations
@@ -204,8 +214,10 @@ class Recording:
         if strangers:
             raise RecordingError(f"{where}segments must be gnome.io.Segment objects, got {type(strangers[0]).__name__}")
         # A sample is missing as a whole: one NaN coordinate makes the point missing.
-        missing = np.isnan(coords).any(axis=2)
-        if missing.any():
+        # Copied only when that changes something, so a reader's array is not doubled.
+        nan = np.isnan(coords)
+        missing = nan.any(axis=2)
+        if (missing & ~nan.all(axis=2)).any():
             coords = coords.copy()
             coords[missing] = np.nan
         self.coords = coords
@@ -314,7 +326,8 @@ def detect_format(path: str | os.PathLike) -> str:
     if found is None:
         raise RecordingError(
             f"recording file {str(path)!r}: cannot tell the format from the first bytes or the "
-            f"extension {path.suffix!r}; pass format= (one of: {', '.join(FORMATS)})"
+            f"extension {path.suffix!r}; pass format= (config corpus.format, gnome --format; "
+            f"one of: {', '.join(FORMATS)})"
         )
     return found
 
@@ -349,21 +362,20 @@ def _reader(format: str):
 def _check_recording(recording: Recording, where: str, *, allow_empty_markers: bool, check_units: bool) -> None:
     if recording.n_frames == 0:
         raise RecordingError(f"{where}: has no frames")
-    empty = recording.missing.all(axis=0)
+    missing = recording.missing  # computed once: the property recomputes it
+    empty = missing.all(axis=0)
     if empty.any() and not allow_empty_markers:
         names = [label for label, none in zip(recording.markers, empty) if none]
         raise RecordingError(
             f"{where}: markers with no valid sample: {', '.join(names)} "
-            "(drop them, or pass allow_empty_markers=True to keep them)"
+            "(drop them, or keep them with allow_empty_markers=True: config corpus.options, "
+            "gnome --option allow_empty_markers=true)"
         )
     if check_units:
         seen = ~empty
         if seen.sum() >= 2:
             medians = np.stack(
-                [
-                    np.median(recording.coords[~recording.missing[:, index], index], axis=0)
-                    for index in np.flatnonzero(seen)
-                ]
+                [np.median(recording.coords[~missing[:, index], index], axis=0) for index in np.flatnonzero(seen)]
             )  # (n_seen, n_dims)
             extent = float(np.max(medians.max(axis=0) - medians.min(axis=0)))
             if extent < METRES_AS_MM_EXTENT_MM:
@@ -371,7 +383,7 @@ def _check_recording(recording: Recording, where: str, *, allow_empty_markers: b
                     f"{where}: the markers' median positions lie within {extent:.3g} mm of each other "
                     "along every axis, which no marker set does: the coordinates look like metres "
                     "while the file says (or the reader assumes) mm; check the units "
-                    "(check_units=False skips this test)"
+                    "(check_units=False skips this test: config corpus.options, gnome --option check_units=false)"
                 )
 
 

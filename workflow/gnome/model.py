@@ -23,17 +23,12 @@ coordinates of shape (n_frames, n_markers, n_dims) by ``reshape``.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
 
+from . import model_file
 from ._engine import SOLVERS, check_finite as _check_finite, fit_components
 from .files import write_text
-
-FORMAT_NAME = "gnome-model"
-FORMAT_VERSION = 1
-MAX_DEGREE = 5
+from .model_file import FORMAT_NAME, FORMAT_VERSION, MAX_DEGREE, ModelFileError  # noqa: F401 (what load raises)
 
 
 class Model:
@@ -319,92 +314,105 @@ class Model:
         }
 
     def save(self, path, *, markers=None, n_dims=3, guide_axes=None, extra=None):
-        """Write the model to ``path`` as JSON, atomically; ``extra`` adds top-level keys."""
+        """Write the model to ``path`` as a model file (``docs/model-file.md``), atomically.
+
+        ``extra`` adds the format's optional top-level keys (``model``, ``guide_set``,
+        ``alignment``, ``max_gap_frames``).  The text is checked as :meth:`load` checks it
+        before anything is written, so a file that would not load is never written
+        (:class:`~gnome.model_file.ModelFileError`, naming the field).
+        """
         document = self.to_dict(markers=markers, n_dims=n_dims, guide_axes=guide_axes)
         if extra:
             clash = set(extra) & set(document)
             if clash:
                 raise ValueError(f"extra keys {sorted(clash)} would overwrite the model's own keys")
             document.update(extra)
-        text = json.dumps(document, indent=1, allow_nan=False) + "\n"
+        text = model_file.dumps(document)
+        source = str(path)
+        model_file.check(model_file.parse(text.encode("utf-8"), source=source), source=source, columns_of=guide_columns)
         write_text(text, path)
 
     @classmethod
     def from_dict(cls, document, *, source="model"):
-        """Rebuild a fitted model from :meth:`to_dict` output."""
-        if not isinstance(document, dict) or document.get("format") != FORMAT_NAME:
-            raise ValueError(f"{source}: not a {FORMAT_NAME} file (key 'format' is missing or different)")
-        if document.get("version") != FORMAT_VERSION:
-            raise ValueError(
-                f"{source}: format version {document.get('version')!r} is not supported (this is version {FORMAT_VERSION})"
-            )
-        try:
-            components = document["components"]
-            mean = np.asarray(document["mean"], dtype=np.float64)
-            n_vars = mean.size
-            plain = all(c["guide_columns"] is None for c in components)
-            guides = None if plain else [c["guide_columns"] for c in components]
-            degrees = {int(c["degree"]) for c in components}
-            if len(degrees) != 1:
-                raise ValueError(f"{source}: components have different degrees {sorted(degrees)}")
-            model = cls(
-                len(components),
-                degree=degrees.pop(),
-                guides=guides,
-                component_names=[c["name"] for c in components],
-            )
-            model.guide_columns_, model.component_names_ = model._check_params(n_vars)
-            model.degree_ = model.degree
-            model.mean_ = mean
-            model.directions_ = [np.asarray(c["direction"], dtype=np.float64) for c in components]
-            model.coefficients_ = [np.asarray(c["coefficients"], dtype=np.float64) for c in components]
-            for key in ("score_mean", "score_std", "score_min", "score_max"):
-                setattr(model, key + "_", np.array([float(c[key]) for c in components]))
-            model.variance_explained_ = np.array([float(c["variance_explained"]) for c in components])
-            model.total_variance_ = float(document["total_variance"])
-            model.n_frames_ = int(document["n_frames"])
-            model.n_vars_ = n_vars
-            # Metadata of the file, for tools that work in marker coordinates.
-            model.markers_ = document.get("markers")
-            model.n_dims_ = int(document.get("n_dims", 3))
-            model.alignment_ = document.get("alignment")
-            model.max_gap_frames_ = document.get("max_gap_frames")
-        except (KeyError, TypeError) as error:
-            raise ValueError(f"{source}: malformed model file ({type(error).__name__}: {error})") from None
-        for k, (columns, direction, coefficients) in enumerate(
-            zip(model.guide_columns_, model.directions_, model.coefficients_)
-        ):
-            if direction.shape != (columns.size,) or coefficients.shape != (model.degree_ + 1, n_vars):
-                raise ValueError(f"{source}: component {k + 1} has arrays of the wrong shape")
+        """Rebuild a fitted model from a model file's JSON (:meth:`to_dict` output).
+
+        The whole document is checked first (:func:`gnome.model_file.check`); any problem
+        raises :class:`~gnome.model_file.ModelFileError` naming ``source`` and the field.
+        """
+        content = model_file.check(document, source=source, columns_of=guide_columns)
+        components = content["components"]
+        mean = content["mean"]
+        guided = components[0]["guide_columns"] is not None
+        model = cls(
+            len(components),
+            degree=components[0]["degree"],
+            guides=[c["guide_columns"] for c in components] if guided else None,
+            component_names=[c["name"] for c in components],
+        )
+        model.guide_columns_, model.component_names_ = model._check_params(mean.size)
+        model.degree_ = model.degree
+        model.mean_ = mean
+        model.directions_ = [c["direction"] for c in components]
+        model.coefficients_ = [c["coefficients"] for c in components]
+        for key in ("score_mean", "score_std", "score_min", "score_max", "variance_explained"):
+            setattr(model, key + "_", np.array([c[key] for c in components]))
+        model.total_variance_ = content["total_variance"]
+        model.n_frames_ = content["n_frames"]
+        model.n_vars_ = mean.size
+        # Metadata of the file, for tools that work in marker coordinates.
+        model.markers_ = content["markers"]
+        model.n_dims_ = content["n_dims"]
+        model.alignment_ = content["alignment"]
+        model.max_gap_frames_ = content["max_gap_frames"]
         return model
 
     @classmethod
-    def load(cls, path):
-        """Read a model written by :meth:`save`."""
-        path = Path(path)
-        try:
-            document = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise ValueError(f"{path}: no such model file") from None
-        except json.JSONDecodeError as error:
-            raise ValueError(f"{path}: not valid JSON ({error})") from None
+    def load(cls, path, *, max_bytes=model_file.MAX_FILE_BYTES):
+        """Read a model file written by :meth:`save`, checking all of it.
+
+        A file larger than ``max_bytes`` is refused before it is read.  Every problem (a
+        missing or unreadable file, text that is not UTF-8 JSON, any field of the wrong type,
+        value or shape) raises :class:`~gnome.model_file.ModelFileError`, a ``ValueError``
+        naming the file and the field.
+        """
+        document = model_file.read(path, max_bytes=max_bytes)
         return cls.from_dict(document, source=str(path))
+
+
+#: Guide axis letters by number of dimensions, in column order: the anatomical directions
+#: x lateral, y anterior, z vertical; 2-D (midsagittal) data are anterior, vertical (see gnome.axes).
+GUIDE_AXIS_LETTERS = {3: "xyz", 2: "yz"}
+
+
+def guide_axis_letters(n_dims):
+    """The axis letters of data with ``n_dims`` coordinates per marker: ``"xyz"``, or ``"yz"`` for 2-D."""
+    if n_dims not in GUIDE_AXIS_LETTERS:
+        raise ValueError(f"n_dims must be 2 (midsagittal data) or 3, got {n_dims!r}")
+    return GUIDE_AXIS_LETTERS[n_dims]
 
 
 def guide_columns(markers, guide_markers, axes=None, *, n_dims=3, context="guide"):
     """Column indices of ``guide_markers`` (and optionally only ``axes``, e.g. ``"yz"``).
 
-    Axis letters are ``x``, ``y``, ``z`` for dimensions 0, 1, 2.
+    Axis letters name anatomical directions, whatever the recording system: ``x`` lateral
+    (+ towards the speaker's left), ``y`` anterior, ``z`` vertical, so for 3-D data they are
+    columns 0, 1, 2 of each marker and for 2-D (midsagittal) data ``y`` and ``z`` are
+    columns 0 and 1; ``x`` is refused there.
     """
     markers = list(markers)
     if not guide_markers:
         raise ValueError(f"{context}: names no markers")
-    axis_letters = "xyz"[:n_dims]
+    axis_letters = guide_axis_letters(n_dims)
     if axes is None:
         axis_index = list(range(n_dims))
     else:
         axis_index = []
         for letter in axes:
+            if n_dims == 2 and letter == "x":
+                raise ValueError(
+                    f"{context}: axis 'x' (lateral) is not in 2-D data: midsagittal data have no lateral "
+                    "axis, only y (anterior) and z (vertical)"
+                )
             if letter not in axis_letters:
                 raise ValueError(f"{context}: axis {letter!r} is not one of {list(axis_letters)}")
             axis_index.append(axis_letters.index(letter))

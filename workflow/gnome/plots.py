@@ -6,18 +6,18 @@ writes a figure as PNG and SVG, atomically and byte-reproducibly. Figures are cr
 :class:`matplotlib.figure.Figure` directly, never through ``pyplot``, so no global figure
 registry grows across calls and a figure is freed as soon as it is no longer referenced.
 
-Coordinates are in mm: x lateral (+ towards the speaker's left), y anterior (+ forward),
-z vertical (+ up). The frontal view plots x against z, as seen by someone facing the speaker
-(the speaker's left on the right); the profile view plots y against z, as seen from the
-speaker's left (the face looks right).
+Coordinates are in mm in the anatomical frame of :mod:`gnome.axes` (every reader's output is
+turned into it): column 0 lateral (+ towards the speaker's left), 1 anterior (+ forward), 2
+vertical (+ up). The frontal view plots lateral against vertical, as seen by someone facing the
+speaker (the speaker's left on the right); the profile view plots anterior against vertical, as
+seen from the speaker's left (the face looks right). Axes are labelled by these directions
+(:data:`AXIS_LABELS_3D`).
 
 :func:`plot_marker_layout`, :func:`plot_extremes` and :func:`plot_marker_error_map` also take
-2-D data, positions of shape (n_markers, 2) in one plane, such as midsagittal electromagnetic
-articulography (EMA, e.g. MOCHA-TIMIT: first coordinate anterior-posterior, second vertical).
-These are drawn in one
-"midsagittal (2-D)" panel instead of the frontal and profile views, with axes labelled only
-"first coordinate (mm)" and "second coordinate (mm)", since the direction of each axis depends on
-the lab's convention.
+2-D data, positions of shape (n_markers, 2) in the midsagittal plane (midsagittal
+electromagnetic articulography such as MOCHA-TIMIT): column 0 anterior, column 1 vertical. These
+are drawn in one "midsagittal" panel, anterior to the right and up up, instead of the frontal and
+profile views (:data:`AXIS_LABELS_2D`).
 
 Model metrics (``variance_explained``, ``component_variance``, ``relative_variance``) are
 fractions 0..1 in the input and are drawn as percent. Models are always drawn in the order of
@@ -48,6 +48,11 @@ from matplotlib.patches import Rectangle
 from scipy.spatial import Delaunay, QhullError
 
 __all__ = [
+    "AXIS_LABELS_2D",
+    "AXIS_LABELS_3D",
+    "FRONTAL_TITLE",
+    "MIDSAGITTAL_TITLE",
+    "PROFILE_TITLE",
     "MODEL_COLORS",
     "MODEL_LABELS",
     "MODEL_MARKERS",
@@ -352,7 +357,7 @@ def _triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 def face_mesh(points_2d, *, max_edge_ratio: float = 2.5, min_hull_angle_deg: float = 12.0) -> np.ndarray:
     """Triangles linking neighbouring markers, from a Delaunay triangulation of a 2-D view.
 
-    The Delaunay triangulation (:class:`scipy.spatial.Delaunay`) of the frontal (x-z) view of
+    The Delaunay triangulation (:class:`scipy.spatial.Delaunay`) of the frontal (lateral-vertical) view of
     the neutral face covers the convex hull, so it also bridges concave parts of the outline
     (under the nose, beside the chin) with long, thin triangles. Two rules take those out:
 
@@ -368,7 +373,7 @@ def face_mesh(points_2d, *, max_edge_ratio: float = 2.5, min_hull_angle_deg: flo
     Parameters
     ----------
     points_2d : array_like, shape (n_markers, 2)
-        Marker positions in a plane, e.g. ``neutral[:, [0, 2]]`` (x, z) in mm.
+        Marker positions in a plane, e.g. ``neutral[:, [0, 2]]`` (lateral, vertical) in mm.
     max_edge_ratio : float
         Longest allowed edge, relative to the median edge length of the Delaunay triangulation.
     min_hull_angle_deg : float
@@ -468,19 +473,26 @@ def _segments(points: np.ndarray, edges: np.ndarray, columns: tuple[int, int]) -
 
 _FRONTAL = (0, 2)
 _PROFILE = (1, 2)
-_AXIS_LABELS = {
-    0: "x (mm), + speaker's left",
-    1: "y (mm), + forward",
-    2: "z (mm), + up",
+#: Axis labels of 3-D data by column: the anatomical directions (gnome.axes).
+AXIS_LABELS_3D = {
+    0: "lateral (mm, + speaker's left)",
+    1: "anterior (mm)",
+    2: "vertical (mm)",
 }
-#: The one view of 2-D data (n_markers, 2): both columns, in a plane such as the midsagittal one.
+#: Axis labels of 2-D (midsagittal) data by column.
+AXIS_LABELS_2D = {
+    0: "anterior (mm)",
+    1: "vertical (mm)",
+}
+#: Panel titles: the views of 3-D data and the one view of 2-D data.
+FRONTAL_TITLE = "frontal"
+PROFILE_TITLE = "profile"
+MIDSAGITTAL_TITLE = "midsagittal"
+_AXIS_LABELS = AXIS_LABELS_3D
+#: The one view of 2-D data (n_markers, 2): anterior horizontal, vertical up.
 _MIDSAGITTAL = (0, 1)
-_MIDSAGITTAL_TITLE = "midsagittal (2-D)"
-#: Neutral names: which way each axis of 2-D (EMA) data points depends on the lab's convention.
-_PLANAR_AXIS_LABELS = {
-    0: "first coordinate (mm)",
-    1: "second coordinate (mm)",
-}
+_MIDSAGITTAL_TITLE = MIDSAGITTAL_TITLE
+_PLANAR_AXIS_LABELS = AXIS_LABELS_2D
 #: Smallest figure width (inches) of a one-panel 2-D figure, so the legend below it fits.
 _PLANAR_MIN_WIDTH = 4.2
 #: Widest 2-D panel (inches): a midsagittal plane is much wider than tall, so with equal aspect
@@ -493,6 +505,23 @@ def _panel_height(height: float, horizontal_span: float, vertical_span: float, p
     if not planar:
         return height
     return min(height, _PLANAR_MAX_PANEL_WIDTH * vertical_span / horizontal_span)
+
+
+#: Markers this close to the midline (mm), or 5 % of the lateral extent where that is more, count
+#: as on the midline: EMA sensors on the tongue sit a few mm off it.
+_MIDLINE_TOLERANCE_MM = 5.0
+
+
+def _near_side(positions: np.ndarray) -> np.ndarray:
+    """Markers on the speaker's left or on the midline, those a profile seen from the left shows in front.
+
+    The midline is taken at the median lateral position: symmetric face marker sets have it at the
+    middle of their range, while EMA sensors, mostly on the midline with a few on the left, would
+    put the middle of the range well to the left of it.
+    """
+    lateral = positions[:, 0]
+    tolerance = max(0.05 * float(np.ptp(lateral)), _MIDLINE_TOLERANCE_MM)
+    return lateral >= float(np.median(lateral)) - tolerance
 
 
 _LABEL_SIZE = 7
@@ -550,7 +579,7 @@ def _label_placements(anchors: np.ndarray, texts: Sequence[str], fontsize: float
 
 
 def plot_marker_layout(positions, markers: Sequence[str], reference_markers: Iterable[str]) -> Figure:
-    """Frontal (x-z) and profile (y-z) views of the mean marker positions, each marker named.
+    """Frontal (lateral-vertical) and profile (anterior-vertical) views of the mean marker positions, each marker named.
 
     Like Figure 1 of the paper. Head reference markers are drawn as red squares (legend
     "head reference", left out when there are none), face markers as dark dots; light lines link
@@ -559,8 +588,8 @@ def plot_marker_layout(positions, markers: Sequence[str], reference_markers: Ite
     labelled and filled, markers on the far (right) side are hollow and unlabelled, since they
     would cover the near ones.
 
-    2-D positions (n_markers, 2), e.g. midsagittal EMA, are drawn in one "midsagittal (2-D)" panel
-    with axes "first coordinate (mm)" and "second coordinate (mm)"; every marker is labelled and
+    2-D positions (n_markers, 2), e.g. midsagittal EMA, are drawn in one "midsagittal" panel
+    with axes "anterior (mm)" and "vertical (mm)"; every marker is labelled and
     the mesh is :func:`face_mesh` over the face markers' positions as given.
 
     Parameters
@@ -613,14 +642,12 @@ def plot_marker_layout(positions, markers: Sequence[str], reference_markers: Ite
         panels = [(_MIDSAGITTAL, _MIDSAGITTAL_TITLE, _limits(positions[:, 0], pad=0.12), near_side)]
         axis_labels = _PLANAR_AXIS_LABELS
     else:
-        x_mid = 0.5 * (positions[:, 0].min() + positions[:, 0].max())
-        x_tolerance = 0.05 * max(np.ptp(positions[:, 0]), 1.0)
-        near_side = positions[:, 0] >= x_mid - x_tolerance  # speaker's left and midline
+        near_side = _near_side(positions)
         vertical_limits = _limits(positions[:, 2], pad=0.12)
         panels = [
-            (_FRONTAL, "frontal (x-z), facing the speaker", _limits(positions[:, 0], pad=0.12),
+            (_FRONTAL, f"{FRONTAL_TITLE}, facing the speaker", _limits(positions[:, 0], pad=0.12),
              np.ones(len(markers), dtype=bool)),
-            (_PROFILE, "profile (y-z), from the speaker's left", _limits(positions[:, 1], pad=0.25), near_side),
+            (_PROFILE, f"{PROFILE_TITLE}, from the speaker's left", _limits(positions[:, 1], pad=0.25), near_side),
         ]
         axis_labels = _AXIS_LABELS
 
@@ -698,13 +725,13 @@ def plot_marker_layout(positions, markers: Sequence[str], reference_markers: Ite
 def plot_extremes(neutral, extremes, triangles, *, title: str) -> Figure:
     """Face meshes at the extreme scores of each component, like Figure 3 of the paper.
 
-    One row per component, a frontal (x-z) and a profile (y-z) panel per row. Each panel draws
+    One row per component, a frontal (lateral-vertical) and a profile (anterior-vertical) panel per row. Each panel draws
     the mesh at the component's minimum score (blue) and maximum score (red) over the neutral
     face (faint grey). All panels of a column share their axis limits and all use equal aspect,
     so movements compare across rows.
 
-    2-D data (n_markers, 2), e.g. midsagittal EMA, get one "midsagittal (2-D)" panel per row
-    instead, with axes "first coordinate (mm)" and "second coordinate (mm)".
+    2-D data (n_markers, 2), e.g. midsagittal EMA, get one "midsagittal" panel per row
+    instead, with axes "anterior (mm)" and "vertical (mm)".
 
     Parameters
     ----------
@@ -755,8 +782,8 @@ def plot_extremes(neutral, extremes, triangles, *, title: str) -> Figure:
         views = [(_MIDSAGITTAL, _MIDSAGITTAL_TITLE)]
         x_labels, y_label = _PLANAR_AXIS_LABELS, _PLANAR_AXIS_LABELS[1]
     else:
-        views = [(_FRONTAL, "frontal (x-z)"), (_PROFILE, "profile (y-z)")]
-        x_labels, y_label = _AXIS_LABELS, "z (mm)"
+        views = [(_FRONTAL, FRONTAL_TITLE), (_PROFILE, PROFILE_TITLE)]
+        x_labels, y_label = _AXIS_LABELS, _AXIS_LABELS[2]
     up = dims - 1  # the vertical coordinate, shared by every view
 
     everything = np.concatenate([neutral] + [points for _, low, high in rows for points in (low, high)])
@@ -849,11 +876,11 @@ def plot_marker_error_map(positions, errors, markers: Sequence[str], *, title: s
     reconstructs worst stand out. Marker names are labelled small; a faint mesh links
     neighbouring markers (:func:`face_mesh` over the frontal view) for orientation.
 
-    3-D positions get a frontal (x-z) and a profile (y-z) panel, as :func:`plot_marker_layout`:
+    3-D positions get a frontal and a profile panel, as :func:`plot_marker_layout`:
     the profile is seen from the speaker's left, and only markers on that side and on the
     midline are labelled there (the right side sits behind them). 2-D positions, e.g.
-    midsagittal EMA, get one "midsagittal (2-D)" panel with axes "first coordinate (mm)" and
-    "second coordinate (mm)". Both use equal aspect.
+    midsagittal EMA, get one "midsagittal" panel with axes "anterior (mm)" and
+    "vertical (mm)". Both use equal aspect.
 
     Parameters
     ----------
@@ -902,14 +929,12 @@ def plot_marker_error_map(positions, errors, markers: Sequence[str], *, title: s
         panels = [(_MIDSAGITTAL, _MIDSAGITTAL_TITLE, _limits(positions[:, 0], pad=0.15), near_side)]
         axis_labels = _PLANAR_AXIS_LABELS
     else:
-        x_mid = 0.5 * (positions[:, 0].min() + positions[:, 0].max())
-        x_tolerance = 0.05 * max(np.ptp(positions[:, 0]), 1.0)
-        near_side = positions[:, 0] >= x_mid - x_tolerance  # speaker's left and midline
+        near_side = _near_side(positions)
         vertical_limits = _limits(positions[:, 2], pad=0.15)
         panels = [
-            (_FRONTAL, "frontal (x-z), facing the speaker", _limits(positions[:, 0], pad=0.15),
+            (_FRONTAL, f"{FRONTAL_TITLE}, facing the speaker", _limits(positions[:, 0], pad=0.15),
              np.ones(len(markers), dtype=bool)),
-            (_PROFILE, "profile (y-z), from the speaker's left", _limits(positions[:, 1], pad=0.3), near_side),
+            (_PROFILE, f"{PROFILE_TITLE}, from the speaker's left", _limits(positions[:, 1], pad=0.3), near_side),
         ]
         axis_labels = _AXIS_LABELS
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import Model, guide_columns
+from .model import Model, guide_axis_letters, guide_columns
 
 MODEL_KINDS = {
     "plain-linear": {"guided": False, "degree": 1},
@@ -20,7 +20,8 @@ def resolve_guide_set(guide_set, markers, *, n_components, name="guide set", n_d
     """Column indices of each component of a guide set.
 
     guide_set : list of dicts with ``name``, ``markers`` and optionally ``axes``
-        (a string of axis letters such as ``"yz"``), in component order.
+        (a string of axis letters such as ``"yz"``: x lateral, y anterior, z
+        vertical; 2-D data have y and z only), in component order.
     markers : the marker names in column order.
 
     Returns (columns, component_names, axes), one entry per component.
@@ -36,7 +37,7 @@ def resolve_guide_set(guide_set, markers, *, n_components, name="guide set", n_d
             guide_columns(markers, component.get("markers"), component.get("axes"), n_dims=n_dims, context=context)
         )
         names.append(component["name"])
-        axes.append(component.get("axes") or "xyz"[:n_dims])
+        axes.append(component.get("axes") or guide_axis_letters(n_dims))
     return columns, names, axes
 
 
@@ -91,7 +92,7 @@ def frames_from_recordings(recordings, *, reference_markers=None, max_gap=10):
     """
     from .clean import clean_session
 
-    session = clean_session(recordings, max_gap=max_gap, keep_markers=reference_markers or ())
+    session = clean_session(recordings, max_gap=max_gap, reference_markers=reference_markers or ())
     if not reference_markers:
         return session.coords, session.markers, None
     aligned = align_frames(
@@ -248,8 +249,8 @@ def alignment_from_frames(frames):
     }
 
 
-def read_session(paths, *, format=None, options=None, segments=None):
-    """Read the recordings of one session as utterances.
+def read_session(paths, *, format=None, options=None, segments=None, axes=None):
+    """Read the recordings of one session as utterances, in the anatomical frame.
 
     paths : recording files; each is one utterance named by its file stem, unless
         ``segments`` cuts it.
@@ -260,33 +261,46 @@ def read_session(paths, *, format=None, options=None, segments=None):
         ``{"intervals": "table.csv"}`` (columns recording, utterance, start_s,
         end_s; recording is the file stem).  Cut utterances are named
         ``{stem}-{segment}``.
+    axes : None, or the axes mapping of the recordings (config ``corpus.axes``, see
+        :mod:`gnome.axes`): which recording axis, with its sign, points to the
+        speaker's left, forward and up.  None takes the default of the files'
+        format (:func:`gnome.axes.session_axes`).  Every recording is turned by
+        :func:`gnome.axes.orient`, so its coordinates are lateral, anterior,
+        vertical (2-D: anterior, vertical).
 
     Returns a dict of utterance name -> Recording, in file order.
     """
-    import pandas as pd
-
+    from .axes import orient, session_axes
     from .clean import intervals_from_segments, segment_recording
+    from .files import read_table
     from .io import read_recording
 
     options = dict(options or {})
     table = None
     if segments and segments.get("intervals"):
         try:
-            table = pd.read_csv(segments["intervals"])
+            # Recording stems and utterance names as written: "0021" is not 21.
+            table = read_table(segments["intervals"], names=("recording", "utterance"))
         except FileNotFoundError:
             raise ValueError(f"config corpus.segments.intervals: no such file {segments['intervals']!r}") from None
         missing = {"recording", "utterance", "start_s", "end_s"} - set(table.columns)
         if missing:
             raise ValueError(f"{segments['intervals']}: lacks the columns {sorted(missing)}")
-    recordings = {}
+    recordings, mappings = {}, {}
     for path in paths:
         stem = Path(path).stem
         recording = read_recording(path, format=format, **options)
+        # One mapping for the whole session (refused when the files' defaults differ).
+        if recording.n_dims not in mappings:
+            mappings[recording.n_dims] = (
+                axes if axes is not None else session_axes(paths, format=format, n_dims=recording.n_dims).axes
+            )
+        recording = orient(recording, mappings[recording.n_dims])
         if not segments:
             parts = {stem: recording}
         else:
             if table is not None:
-                intervals = table[table["recording"].astype(str) == stem][["utterance", "start_s", "end_s"]]
+                intervals = table[table["recording"] == stem][["utterance", "start_s", "end_s"]]
             else:
                 intervals = intervals_from_segments(recording, segments["tier"], segments.get("labels"))
             if len(intervals) == 0:

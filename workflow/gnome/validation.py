@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from .evaluate import model_metrics, paper_claims
+from .evaluate import NOT_POSSIBLE, model_metrics, paper_claims
 from .model import MAX_DEGREE
 from .study import MODEL_KINDS, fit_study_model, resolve_guide_set
 
@@ -204,6 +204,117 @@ def utterance_folds(utterances, *, scheme, k=None, seed=0, groups=None):
         held_out = set(test)
         folds.append(Fold(fold_name, tuple(n for n in names if n not in held_out), tuple(test)))
     return folds
+
+
+#: The schemes of the ``validation`` section of config (:func:`plan_folds`).
+CONFIG_SCHEMES = ("k-fold", "leave-one-utterance-out", "leave-one-vowel-out")
+
+class FoldPlan(NamedTuple):
+    """The folds of a session for held-out evaluation, and a line saying what was decided.
+
+    ``folds`` is empty when held-out evaluation is not possible; ``note`` then
+    starts with :data:`NOT_POSSIBLE` and gives the reason.
+    """
+
+    scheme: str
+    folds: tuple[Fold, ...]
+    note: str
+
+    @property
+    def possible(self):
+        return bool(self.folds)
+
+
+def check_scheme_names(utterances, scheme):
+    """Refuse a scheme that the utterance names cannot support, before any work.
+
+    Only ``"leave-one-vowel-out"`` asks something of the names: each must be
+    vowel-consonant-vowel (``"a-sh-a"``), so that its vowel context is known.
+    utterances : the utterance names (repeats allowed); scheme : as in :func:`plan_folds`
+    """
+    if scheme not in CONFIG_SCHEMES:
+        raise ValueError(f"config validation.scheme: {scheme!r} is not one of {', '.join(CONFIG_SCHEMES)}")
+    if scheme != "leave-one-vowel-out":
+        return
+    names, _ = _utterance_sizes(utterances)
+    for name in names:
+        fields = name.split("-")
+        if len(fields) != 3 or not all(fields):
+            raise ValueError(
+                f"config validation.scheme: leave-one-vowel-out needs utterances named vowel-consonant-vowel "
+                f"(like 'a-sh-a'), and utterance {name!r} is not; choose validation.scheme k-fold or "
+                "leave-one-utterance-out"
+            )
+
+
+def plan_folds(utterance, *, scheme, k=5, seed=0):
+    """The folds a session allows, as the ``validation`` section of config asks for them.
+
+    Parameters
+    ----------
+    utterance : sequence of str, the utterance of every frame (or each name once)
+    scheme : {"k-fold", "leave-one-utterance-out", "leave-one-vowel-out"}
+        ``"k-fold"``: ``min(k, n)`` folds of whole utterances for a session of n
+        utterances (k larger than n is no error: each utterance is then a fold
+        of its own); ``"leave-one-utterance-out"``: n folds;
+        ``"leave-one-vowel-out"``: one fold per vowel context of utterances named
+        vowel-consonant-vowel (:func:`vowel_groups`), trained on the others.
+    k : int, 2 or more (config ``validation.k``); seed : the seed of the k-fold shuffle
+
+    Returns
+    -------
+    FoldPlan
+        With a session of one utterance, or with leave-one-vowel-out when
+        every utterance has the same vowel context, no folds and a note that
+        starts with ``"not possible: "`` and says why; otherwise the folds of
+        :func:`utterance_folds` and a note such as ``"k-fold: 3 folds of whole
+        utterances (validation.k is 5, but the session has 3 utterances)"``.
+
+    Raises
+    ------
+    ValueError
+        On an unknown scheme, a k below 2, or leave-one-vowel-out with an
+        utterance name that is not vowel-consonant-vowel (:func:`check_scheme_names`).
+    """
+    check_scheme_names(utterance, scheme)
+    k = _check_integer("config validation.k", k, 2)
+    names, _ = _utterance_sizes(utterance)
+    n = len(names)
+    if n < 2:
+        return FoldPlan(
+            scheme,
+            (),
+            f"{NOT_POSSIBLE}: the session has one utterance ({names[0]!r}) after cleaning, "
+            "and held-out evaluation needs 2 or more",
+        )
+    if scheme == "k-fold":
+        used = min(k, n)
+        folds = utterance_folds(utterance, scheme="k-fold", k=used, seed=seed)
+        if used < k:
+            note = (
+                f"k-fold: {used} folds of one utterance each (validation.k is {k}, "
+                f"but the session has {n} utterances after cleaning)"
+            )
+        else:
+            note = f"k-fold: {used} folds of whole utterances (seed {seed})"
+        return FoldPlan(scheme, tuple(folds), note)
+    if scheme == "leave-one-utterance-out":
+        folds = utterance_folds(utterance, scheme="leave-one-utterance-out")
+        return FoldPlan(scheme, tuple(folds), f"leave-one-utterance-out: {n} folds of one utterance each")
+    groups = vowel_groups(utterance)
+    contexts = list(dict.fromkeys(groups.values()))
+    if len(contexts) < 2:
+        return FoldPlan(
+            scheme,
+            (),
+            f"{NOT_POSSIBLE}: leave-one-vowel-out needs 2 or more vowel contexts, and all {n} utterances "
+            f"of the session after cleaning are in context {contexts[0]!r}; choose validation.scheme k-fold "
+            "or leave-one-utterance-out",
+        )
+    folds = utterance_folds(utterance, scheme="leave-one-group-out", groups=groups)
+    return FoldPlan(
+        scheme, tuple(folds), f"leave-one-vowel-out: {len(folds)} folds, one per vowel context ({', '.join(contexts)})"
+    )
 
 
 # --------------------------------------------------------------------------- held-out measures
@@ -716,15 +827,28 @@ def bootstrap_claims(
         ``seed``; a resample on which a model cannot be fitted is named.
     """
     coords, utterance = _check_coords(coords, markers, utterance)
-    markers = list(markers)
     n_boot = _check_integer("n_boot", n_boot, 1)
+    names, _ = _utterance_sizes(utterance, name="utterance")
+    if len(names) < 2:
+        raise ValueError(f"utterance: a bootstrap over utterances needs at least 2 of them, got {names}")
+    return _bootstrap_table(
+        coords, markers, utterance, models=models, n_boot=n_boot, seed=seed, components=components,
+        tolerance=tolerance, relative_threshold=relative_threshold,
+    )
+
+
+def _bootstrap_table(coords, markers, utterance, *, models, n_boot, seed, components, tolerance, relative_threshold):
+    """:func:`bootstrap_claims` on checked coordinates; ``n_boot`` 0 gives the session's margins only.
+
+    Without resamples the percentiles and ``share_holds`` are missing (NaN): what
+    a session of one utterance, which cannot be resampled, can still report.
+    """
+    markers = list(markers)
     seed = _check_seed(seed)
     components = _check_integer("components", components, 1)
     n_components = max(components, 2)
     settings = _check_models(models, markers, n_components=n_components, n_dims=coords.shape[2])
     names, _ = _utterance_sizes(utterance, name="utterance")
-    if len(names) < 2:
-        raise ValueError(f"utterance: a bootstrap over utterances needs at least 2 of them, got {names}")
     frames_of = [np.flatnonzero(utterance == name) for name in names]
 
     def fit(frame_index, context):
@@ -763,7 +887,10 @@ def bootstrap_claims(
             f"gnome.evaluate.paper_claims makes claims {unknown} that bootstrap_claims has no margin for"
         )
     claims = list(full)
-    low, high = np.percentile(samples, PERCENTILES, axis=0)
+    if n_boot:
+        low, high = np.percentile(samples, PERCENTILES, axis=0)
+    else:
+        low = high = np.full(len(full), np.nan)
     rows = []
     for row in statements.itertuples(index=False):
         c = claims.index(row.claim)
@@ -778,9 +905,106 @@ def bootstrap_claims(
                 "margin": full[row.claim],
                 "margin_p2_5": float(low[c]),
                 "margin_p97_5": float(high[c]),
-                "share_holds": float(np.mean(held)),
+                "share_holds": float(np.mean(held)) if held else float("nan"),
                 "holds": bool(row.holds),
                 "n_boot": n_boot,
             }
         )
     return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- a session as config asks
+
+
+#: Columns of the held-out table of :func:`validate_session` (``heldout.csv``).
+HELDOUT_TABLE_COLUMNS = ("model", *CROSS_VALIDATION_COLUMNS, "scheme", "n_folds", "note")
+
+
+def validate_session(
+    coords,
+    markers,
+    utterance,
+    *,
+    models,
+    plan,
+    n_components,
+    n_boot,
+    seed=0,
+    components=6,
+    tolerance=0.02,
+    relative_threshold=0.5,
+    guide_set_names=None,
+):
+    """Held-out measures of the study's models over a fold plan, and the bootstrap of the claims.
+
+    Parameters
+    ----------
+    coords, markers, utterance : the aligned frames, as for :func:`cross_validate`
+    models : mapping model id -> dict(degree=..., guide_set=...), as for
+        :func:`bootstrap_claims` (the study's four models)
+    plan : FoldPlan, from :func:`plan_folds`
+    n_components : components of each model (config ``n_components``)
+    n_boot, seed : bootstrap resamples and their seed (config ``validation``)
+    components, tolerance, relative_threshold : as for :func:`gnome.evaluate.paper_claims`
+    guide_set_names : mapping model id -> how messages name its guide set
+
+    Returns
+    -------
+    heldout : DataFrame, :data:`HELDOUT_TABLE_COLUMNS`
+        :func:`cross_validate` of each model (its id in ``model``), and on
+        every row the scheme, the number of folds and the plan's note.  When
+        held-out evaluation is not possible, one row per model and number of
+        components with fold ``"pooled"``, no test frames, missing measures,
+        ``n_folds`` 0 and the reason in ``note``.
+    bootstrap : DataFrame
+        :func:`bootstrap_claims` with a column ``note``.  A session of one
+        utterance cannot be resampled: its table has the margins on the whole
+        session, missing percentiles and ``share_holds``, ``n_boot`` 0 and the
+        reason in ``note``.
+    """
+    coords, utterance = _check_coords(coords, markers, utterance)
+    if not isinstance(plan, FoldPlan):
+        raise ValueError(f"plan must be a FoldPlan from plan_folds, got {type(plan).__name__}")
+    n_components = _check_integer("n_components", n_components, 1)
+    guide_set_names = dict(guide_set_names or {})
+    n_folds = len(plan.folds)
+    tables = []
+    for name, settings in models.items():
+        if plan.possible:
+            table = cross_validate(
+                coords, markers, utterance, folds=plan.folds, degree=settings["degree"], n_components=n_components,
+                guide_set=settings.get("guide_set"), guide_set_name=guide_set_names.get(name, "guide set"),
+            )
+        else:
+            table = pd.DataFrame(
+                {
+                    "fold": POOLED,
+                    "components": np.arange(1, n_components + 1),
+                    "n_train_frames": pd.NA,
+                    "n_test_frames": 0,
+                    **{column: np.nan for column in HELD_OUT_COLUMNS},
+                }
+            )
+        table.insert(0, "model", name)
+        table["scheme"] = plan.scheme
+        table["n_folds"] = n_folds
+        table["note"] = plan.note
+        tables.append(table)
+    heldout = pd.concat(tables, ignore_index=True)[list(HELDOUT_TABLE_COLUMNS)]
+    heldout = heldout.astype({"components": "int64", "n_train_frames": "Int64", "n_test_frames": "int64"})
+
+    names, _ = _utterance_sizes(utterance, name="utterance")
+    if len(names) < 2:
+        n_boot, note = 0, (
+            f"{NOT_POSSIBLE}: the session has one utterance ({names[0]!r}) after cleaning, "
+            "and a bootstrap over utterances needs 2 or more"
+        )
+    else:
+        n_boot = _check_integer("n_boot", n_boot, 1)
+        note = f"{n_boot} resamples of the session's {len(names)} utterances (seed {seed})"
+    bootstrap = _bootstrap_table(
+        coords, markers, utterance, models=models, n_boot=n_boot, seed=seed, components=components,
+        tolerance=tolerance, relative_threshold=relative_threshold,
+    )
+    bootstrap["note"] = note
+    return heldout, bootstrap

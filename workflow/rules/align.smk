@@ -38,7 +38,7 @@ rule align_heads:
 rule plot_alignment_residual:
     input:
         residual="results/aligned/residual.csv",
-        library=library("plots"),
+        library=library("plots", "files"),
     output:
         png=report(
             figure("alignment_residual")["png"],
@@ -55,7 +55,7 @@ rule plot_alignment_residual:
         mem_mb=1000,
         runtime=5,
     params:
-        threshold_mm=config["alignment"].get("residual_threshold_mm", 0.5),
+        threshold_mm=config["alignment"]["residual_threshold_mm"],
     script:
         "../scripts/plot_alignment_residual.py"
 

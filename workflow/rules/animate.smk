@@ -8,6 +8,7 @@ localrules:
 
 rule animate_component:
     input:
+        unpack(mesh_input),
         model="results/models/{model}.json",
         library=library(
             "animate", "plots", "io", "files", "formats/trc", "formats/_common"
@@ -27,6 +28,6 @@ rule animate_component:
         mem_mb=1000,
         runtime=5,
     params:
-        mesh_triangles=config["figures"].get("mesh_triangles"),
+        mesh_triangles=config["figures"]["mesh_triangles"],
     script:
         "../scripts/animate_component.py"

@@ -7,8 +7,9 @@ localrules:
 
 rule clean_recordings:
     input:
+        unpack(intervals_input),
         recordings=recording_files(),
-        library=library("io", "clean", "files", "study"),
+        library=library("io", "axes", "clean", "files", "study"),
     output:
         frames="results/clean/frames.npz",
         availability=report(
@@ -35,6 +36,7 @@ rule clean_recordings:
         runtime=30,
     params:
         reading=reading_options(),
+        axes=config["corpus"]["axes"],
         cleaning=cleaning_options(),
     script:
         "../scripts/clean_recordings.py"
@@ -44,7 +46,7 @@ rule plot_availability:
     input:
         availability="results/clean/availability.csv",
         selection="results/clean/selection.csv",
-        library=library("plots"),
+        library=library("plots", "files"),
     output:
         png=report(
             figure("availability")["png"],

@@ -1,13 +1,17 @@
 # Helpers shared by the rules: file lists from config, and the library files
 # each rule depends on (Snakemake reruns a rule when its script changes, not
 # when a module it imports does).
-import glob
+import json
 from pathlib import Path
 
+import pandas as pd
 from snakemake.exceptions import WorkflowError
 
 from gnome.animate import component_slug
-from gnome.synth import CONSONANTS, VOWELS, utterance_ids
+from gnome.config import check_recordings, recording_paths, recordings_table
+from gnome.files import read_table
+from gnome.study import read_session
+from gnome.synth import MARKERS, utterance_ids
 
 
 wildcard_constraints:
@@ -30,78 +34,33 @@ def library(*modules):
 
 
 def simulated_utterances():
-    simulation = config.get("simulation", {})
-    return utterance_ids(
-        simulation.get("vowels", VOWELS), simulation.get("consonants", CONSONANTS)
-    )
+    simulation = config["simulation"]
+    return utterance_ids(simulation["vowels"], simulation["consonants"])
 
 
 def recording_files():
-    """The C3D files of the session: simulated, or those config names (paths or globs)."""
+    """The recording files of the session: simulated, or those config names (paths or globs).
+
+    The Snakefile's load_config has checked that every pattern matches a file."""
     if config["corpus"]["simulate"]:
         return expand(
             "results/corpus/recordings/{utterance}.c3d",
             utterance=simulated_utterances(),
         )
-    files = []
-    for pattern in config["corpus"].get("recordings", []):
-        matches = sorted(glob.glob(pattern)) if glob.has_magic(pattern) else [pattern]
-        if not matches:
-            raise WorkflowError(
-                f"config corpus.recordings: the pattern {pattern!r} matches no file"
-            )
-        files.extend(matches)
-    if not files:
-        raise WorkflowError(
-            "config corpus.recordings names no files, and corpus.simulate is false"
-        )
-    stems = {}
-    for path in files:
-        stem = Path(path).stem
-        if stem in stems and stems[stem] != path:
-            raise WorkflowError(
-                f"config corpus.recordings: {stems[stem]} and {path} would both be utterance {stem!r}"
-            )
-        stems[stem] = path
-    return list(dict.fromkeys(files))
+    return recording_paths(config)
 
 
 def truth_file():
     """The CSV of true articulators, or None when the corpus has none."""
     if config["corpus"]["simulate"]:
         return "results/corpus/truth.csv"
-    return config["corpus"].get("truth")
+    return config["corpus"]["truth"]
 
 
 def guide_set(model):
     """The guide set of a model (a list of components), or None for a plain model."""
     name = config["models"][model]["guide_set"]
-    if name is None:
-        return None
-    if name not in config["guide_sets"]:
-        raise WorkflowError(
-            f"config models.{model}.guide_set: {name!r} is not a guide set "
-            f"(guide sets are: {', '.join(config['guide_sets'])})"
-        )
-    return config["guide_sets"][name]
-
-
-def check_config():
-    for model in MODELS:
-        guides = guide_set(model)
-        if guides is not None and len(guides) < config["n_components"]:
-            raise WorkflowError(
-                f"config models.{model}: guide set {config['models'][model]['guide_set']!r} has "
-                f"{len(guides)} components but n_components is {config['n_components']}"
-            )
-    if config["claims"]["components"] > config["n_components"]:
-        raise WorkflowError(
-            f"config claims.components ({config['claims']['components']}) exceeds "
-            f"n_components ({config['n_components']})"
-        )
-
-
-check_config()
+    return None if name is None else config["guide_sets"][name]
 
 
 def model_files():
@@ -117,6 +76,7 @@ def figure(name):
 
 def final_outputs():
     outputs = [
+        SESSION_TABLE,
         "results/clean/selection.csv",
         "results/aligned/frames.npz",
         "results/evaluation/metrics.csv",
@@ -132,7 +92,7 @@ def final_outputs():
     ]
     names += [f"fig3_extremes/{model}" for model in GUIDED_MODELS]
     names += [f"marker_error_map/{model}" for model in MODELS]
-    if config["alignment"].get("reference_markers"):
+    if config["alignment"]["reference_markers"]:
         # Without head reference markers (data already head-corrected) there is no fit to show.
         names.append("alignment_residual")
     for name in names:
@@ -141,7 +101,7 @@ def final_outputs():
         outputs.append("results/evaluation/claims.csv")
     if truth_file() is not None:
         outputs.append("results/evaluation/ground_truth.csv")
-    if len(config.get("guide_candidates", {})) >= config["n_components"]:
+    if len(config["guide_candidates"]) >= config["n_components"]:
         outputs.append("results/guides/order.csv")
     outputs.append("results/guides/suggested.csv")
     outputs += animation_files()
@@ -166,6 +126,18 @@ def truth_input(wildcards):
     return {"truth": truth_file()}
 
 
+def intervals_input(wildcards):
+    """The CSV of intervals that cuts the recordings into utterances, when config names one."""
+    segments = config["corpus"]["segments"] or {}
+    return {"intervals": segments["intervals"]} if segments.get("intervals") else {}
+
+
+def mesh_input(wildcards):
+    """The mesh triangle file, when figures.mesh_triangles names one instead of listing triangles."""
+    mesh = config["figures"]["mesh_triangles"]
+    return {"mesh": mesh} if isinstance(mesh, str) else {}
+
+
 def fig5_components():
     """The paper's Figure 5 shows the variance of components 5 and 6."""
     return [k for k in (5, 6) if k <= config["n_components"]] or [
@@ -177,16 +149,87 @@ def reading_options():
     """How the recordings are read: format, reader options, cutting into utterances."""
     corpus = config["corpus"]
     return {
-        "format": corpus.get("format"),
-        "options": corpus.get("options", {}),
-        "segments": corpus.get("segments"),
+        "format": corpus["format"],
+        "options": corpus["options"],
+        "segments": corpus["segments"],
     }
+
+
+def checked_config():
+    """The config sections that name markers and utterances, checked against the recordings."""
+    sections = ("alignment", "cleaning", "guide_sets", "guide_candidates", "figures")
+    return {section: config[section] for section in sections}
+
+
+SESSION_TABLE = "results/session/recordings.csv"
+SESSION_READING = "results/session/reading.json"
+
+
+def session_reading():
+    """What the recordings table depends on besides the files' contents, as JSON would hold it."""
+    reading = {
+        "files": recording_files(),
+        **reading_options(),
+        "axes": config["corpus"]["axes"],
+    }
+    return json.loads(json.dumps(reading, sort_keys=True))
+
+
+def session_table():
+    """The recordings table: check_session's, when it is newer than the files and was made
+    with the same files and reading options; else read from the recordings now (or, for the
+    simulated speaker before it is simulated, its markers and utterance names)."""
+    table, reading = Path(SESSION_TABLE), Path(SESSION_READING)
+    inputs = [Path(path) for path in recording_files()]
+    if intervals_input(None):
+        inputs.append(Path(intervals_input(None)["intervals"]))
+    if (
+        table.is_file()
+        and reading.is_file()
+        and all(path.is_file() for path in inputs)
+        and table.stat().st_mtime >= max(path.stat().st_mtime for path in inputs)
+        and json.loads(reading.read_text()) == session_reading()
+    ):
+        return read_table(table)
+    if config["corpus"]["simulate"] and not all(path.is_file() for path in inputs):
+        names = simulated_utterances()
+        return pd.DataFrame(
+            {
+                "file": [str(path) for path in inputs],
+                "utterance": names,
+                "n_frames": None,
+                "rate_hz": config["simulation"]["rate_hz"],
+                "n_dims": 3,
+                "markers": " ".join(MARKERS),
+            }
+        )
+    options = reading_options()
+    recordings = read_session(
+        recording_files(),
+        format=options["format"],
+        options=options["options"],
+        segments=options["segments"],
+        axes=config["corpus"]["axes"],
+    )
+    return recordings_table(recordings)
+
+
+def check_session_at_start():
+    """Every marker and utterance the config names, checked against the recordings before
+    any job runs (and before a dry run lists them); once, in the main process."""
+    if not workflow.is_main_process:
+        return
+    try:
+        problems = check_recordings(config, session_table())
+    except ValueError as error:
+        raise WorkflowError(str(error)) from None
+    if problems:
+        raise WorkflowError("\n".join(problems))
 
 
 def cleaning_options():
     """Keyword arguments of gnome.clean.clean_session from config."""
     cleaning = config["cleaning"]
-    keep = config["alignment"].get("reference_markers", []) + cleaning["keep_markers"]
     return {
         "max_gap": cleaning["max_gap_frames"],
         "fill_method": cleaning["fill_method"],
@@ -194,7 +237,8 @@ def cleaning_options():
         "max_speed": cleaning["max_speed_mm_s"],
         "max_acceleration": cleaning["max_acceleration_mm_s2"],
         "selection_method": cleaning["selection"],
-        "keep_markers": list(dict.fromkeys(keep)),
+        "reference_markers": config["alignment"]["reference_markers"],
+        "keep_markers": cleaning["keep_markers"],
         "drop_markers": cleaning["drop_markers"],
         "keep_utterances": cleaning["keep_utterances"],
         "drop_utterances": cleaning["drop_utterances"],
@@ -202,7 +246,7 @@ def cleaning_options():
 
 
 # ------------------------------------------------------------------ sweeps
-SWEEP = config.get("sweep", {})
+SWEEP = config["sweep"]
 SWEEP_FIGURES = ["guide_sets", "degrees", "alignments"]
 
 
@@ -215,17 +259,11 @@ wildcard_constraints:
 
 def sweep_combinations():
     """Every (alignment, guide set, degree) of the sweep, as dicts."""
-    for name in SWEEP.get("guide_sets", []):
-        if name != "plain" and name not in config["guide_sets"]:
-            raise WorkflowError(
-                f"config sweep.guide_sets: {name!r} is not a guide set "
-                f"(guide sets are: plain, {', '.join(config['guide_sets'])})"
-            )
     return [
         {"alignment": a, "guide_set": g, "degree": d}
-        for a in SWEEP.get("alignments", [])
-        for g in SWEEP.get("guide_sets", [])
-        for d in SWEEP.get("degrees", [])
+        for a in SWEEP["alignments"]
+        for g in SWEEP["guide_sets"]
+        for d in SWEEP["degrees"]
     ]
 
 
@@ -248,14 +286,17 @@ def sweep_guide_set(wildcards):
 
 def sweep_fixed(wildcards):
     """What the other dimensions are held at in each sweep figure."""
+    if not sweep_combinations():
+        raise WorkflowError(
+            "config sweep: no sweep is configured; give sweep.guide_sets, sweep.degrees "
+            "and sweep.alignments"
+        )
     first = {
-        "alignment": SWEEP.get("alignments", ["kabsch"])[0],
+        "alignment": SWEEP["alignments"][0],
         "guide_set": (
-            "paper"
-            if "paper" in SWEEP.get("guide_sets", [])
-            else SWEEP.get("guide_sets", ["plain"])[0]
+            "paper" if "paper" in SWEEP["guide_sets"] else SWEEP["guide_sets"][0]
         ),
-        "degree": 3 if 3 in SWEEP.get("degrees", []) else SWEEP.get("degrees", [1])[0],
+        "degree": 3 if 3 in SWEEP["degrees"] else SWEEP["degrees"][0],
     }
     varied = {
         "guide_sets": "guide_set",
@@ -296,17 +337,6 @@ def hand_made_order():
     )
     guides = guide_set(model) if model else None
     return [c["name"] for c in guides] if guides else []
-
-
-def validation_settings():
-    """The validation section of config, with its defaults where a config leaves it out."""
-    return {
-        "scheme": "k-fold",
-        "k": 5,
-        "seed": 0,
-        "bootstrap": 200,
-        **config.get("validation", {}),
-    }
 
 
 # ------------------------------------------------------------ animations and the audit

@@ -21,6 +21,6 @@ rule simulate_corpus:
         mem_mb=1000,
         runtime=10,
     params:
-        simulation=config.get("simulation", {}),
+        simulation=config["simulation"],
     script:
         "../scripts/simulate_corpus.py"

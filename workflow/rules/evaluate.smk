@@ -1,4 +1,13 @@
 # Measures of every model, the paper's claims, and the ground truth of a simulation.
+from gnome.validation import check_scheme_names
+
+# A fold scheme that the utterance names cannot support stops the workflow here, not after
+# cleaning (only leave-one-vowel-out asks something of the names).
+if config["validation"]["scheme"] == "leave-one-vowel-out" and workflow.is_main_process:
+    try:
+        check_scheme_names(session_table()["utterance"], config["validation"]["scheme"])
+    except ValueError as error:
+        raise WorkflowError(str(error)) from None
 
 
 localrules:
@@ -57,7 +66,8 @@ rule estimate_noise_floor:
 rule validate_models:
     input:
         frames="results/aligned/frames.npz",
-        library=library("study", "evaluate", "validation", "files"),
+        selection="results/clean/selection.csv",
+        library=library("study", "evaluate", "validation", "selection", "files"),
     output:
         heldout=report(
             "results/evaluation/heldout.csv",
@@ -79,7 +89,7 @@ rule validate_models:
         models=study_model_settings(),
         guide_set_names=study_guide_set_names(),
         n_components=config["n_components"],
-        validation=validation_settings(),
+        validation=config["validation"],
         components=config["claims"]["components"],
         tolerance=config["claims"]["variance_tolerance"],
         relative_threshold=config["claims"]["relative_variance_threshold"],
@@ -92,7 +102,7 @@ rule check_claims:
         metrics="results/evaluation/metrics.csv",
         heldout="results/evaluation/heldout.csv",
         bootstrap="results/evaluation/bootstrap.csv",
-        library=library("evaluate", "files"),
+        library=library("evaluate", "study", "files"),
     output:
         claims=report(
             "results/evaluation/claims.csv",
@@ -109,8 +119,8 @@ rule check_claims:
         runtime=5,
     params:
         components=config["claims"]["components"],
-        tolerance=config["claims"].get("variance_tolerance", 0.02),
-        relative_threshold=config["claims"].get("relative_variance_threshold", 0.5),
+        tolerance=config["claims"]["variance_tolerance"],
+        relative_threshold=config["claims"]["relative_variance_threshold"],
     script:
         "../scripts/check_claims.py"
 

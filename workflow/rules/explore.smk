@@ -8,10 +8,11 @@ localrules:
 
 rule build_explorer:
     input:
+        unpack(mesh_input),
         model="results/models/{model}.json",
         frames="results/aligned/frames.npz",
         template=str(LIBRARY / "explorer_template.html"),
-        library=library("explorer", "plots", "files"),
+        library=library("explorer", "animate", "plots", "files"),
     output:
         page=report(
             "results/explorer/{model}.html",
@@ -29,5 +30,6 @@ rule build_explorer:
         runtime=10,
     params:
         max_frames=DEFAULT_MAX_FRAMES,
+        mesh_triangles=config["figures"]["mesh_triangles"],
     script:
         "../scripts/build_explorer.py"

@@ -4,7 +4,8 @@
 rule fit_model:
     input:
         frames="results/aligned/frames.npz",
-        library=library("study", "files"),
+        selection="results/clean/selection.csv",
+        library=library("study", "selection", "files"),
     output:
         model="results/models/{model}.json",
     log:

@@ -5,7 +5,8 @@
 rule order_guides:
     input:
         frames="results/aligned/frames.npz",
-        library=library("guides", "study", "files"),
+        selection="results/clean/selection.csv",
+        library=library("guides", "study", "selection", "files"),
     output:
         order=report(
             "results/guides/order.csv",
@@ -23,7 +24,7 @@ rule order_guides:
         mem_mb=1000,
         runtime=15,
     params:
-        candidates=config.get("guide_candidates", {}),
+        candidates=config["guide_candidates"],
         n_components=config["n_components"],
         hand_made=hand_made_order(),
     script:
@@ -51,6 +52,6 @@ rule suggest_guides:
         runtime=10,
     params:
         n_groups=config["n_components"],
-        exclude=config["alignment"].get("reference_markers", []),
+        exclude=config["alignment"]["reference_markers"],
     script:
         "../scripts/suggest_guides.py"

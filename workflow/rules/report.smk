@@ -15,8 +15,9 @@ report: "../report/workflow.rst"
 
 rule plot_extremes:
     input:
+        unpack(mesh_input),
         model="results/models/{model}.json",
-        library=library("study", "plots"),
+        library=library("study", "animate", "plots", "files"),
     output:
         png=report(
             "results/figures/fig3_extremes/{model}.png",
@@ -34,7 +35,8 @@ rule plot_extremes:
         mem_mb=1000,
         runtime=5,
     params:
-        components=config["figures"].get("extreme_components", 5),
+        components=config["figures"]["extreme_components"],
+        mesh_triangles=config["figures"]["mesh_triangles"],
     script:
         "../scripts/plot_extremes.py"
 
@@ -42,7 +44,7 @@ rule plot_extremes:
 rule plot_variance_explained:
     input:
         metrics="results/evaluation/metrics.csv",
-        library=library("plots"),
+        library=library("plots", "files"),
     output:
         png=report(
             figure("fig4_variance_explained")["png"],
@@ -65,7 +67,7 @@ rule plot_variance_explained:
 rule plot_component_variance:
     input:
         metrics="results/evaluation/metrics.csv",
-        library=library("plots"),
+        library=library("plots", "files"),
     output:
         png=report(
             figure("fig5_component_variance")["png"],
@@ -90,7 +92,7 @@ rule plot_component_variance:
 rule plot_relative_variance:
     input:
         metrics="results/evaluation/metrics.csv",
-        library=library("plots"),
+        library=library("plots", "files"),
     output:
         png=report(
             figure("fig6_relative_variance")["png"],
@@ -114,7 +116,7 @@ rule plot_marker_error:
     input:
         metrics="results/evaluation/metrics.csv",
         noise="results/evaluation/noise_floor.csv",
-        library=library("plots"),
+        library=library("plots", "files"),
     output:
         png=report(
             figure("fig7_marker_error")["png"],

@@ -51,7 +51,7 @@ rule evaluate_sweep_model:
     params:
         guide_set=sweep_guide_set,
         n_components=config["n_components"],
-        validation=validation_settings(),
+        validation=config["validation"],
         max_gap=config["cleaning"]["max_gap_frames"],
     script:
         "../scripts/evaluate_sweep_model.py"
@@ -84,7 +84,7 @@ rule summarize_sweep:
 rule plot_sweep:
     input:
         summary="results/sweep/summary.csv",
-        library=library("plots"),
+        library=library("plots", "files"),
     output:
         png=report(
             "results/sweep/figures/{by}.png",

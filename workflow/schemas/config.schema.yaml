@@ -1,20 +1,23 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-description: Configuration of the gnoME workflow (config.yaml).
+description: >-
+  Configuration of the gnoME workflow (config.yaml). Every key is optional: a key left out takes
+  its `default`, or, where the key says `x-derived`, a value derived from the rest of the config
+  (gnome.config.load_config fills both and says what it derived).
 type: object
 additionalProperties: false
-required: [corpus, cleaning, alignment, n_components, models, guide_sets, claims, figures]
 properties:
   corpus:
     description: Where the recordings come from.
     type: object
     additionalProperties: false
-    required: [simulate]
+    default: {}
     properties:
       simulate:
         description: Simulate the speaker of gnome.synth (true) or read `recordings` (false).
         type: boolean
+        x-derived: false when `recordings` names files, true otherwise.
       recordings:
-        description: C3D files of one session, one utterance per file; paths or glob patterns, relative to the working directory. The utterance is named after the file stem.
+        description: Recording files of one session, one utterance per file unless `segments` cuts them; paths or glob patterns, relative to the working directory. The utterance is named after the file stem.
         type: array
         items: {type: string, minLength: 1}
         default: []
@@ -22,6 +25,33 @@ properties:
         description: Format of the recordings (c3d, trc, vicon-csv, pos, mview, table); null detects it from each file's extension and first bytes.
         type: [string, "null"]
         enum: [c3d, trc, vicon-csv, pos, mview, table, null]
+        default: null
+      axes:
+        description: >-
+          Which axis of the recordings, with its sign, points to the speaker's left (lateral),
+          forward (anterior) and up (vertical), for example {lateral: "+y", anterior: "+x",
+          vertical: "+z"}; 2-D (midsagittal) data give anterior and vertical only, as recording
+          axes x and y. Everything after reading (figures, guide axes letters x lateral,
+          y anterior, z vertical) uses these directions. null takes the format's convention:
+          C3D, TRC, Vicon CSV and 3-D tables lateral +x, anterior +y, vertical +z; Carstens .pos
+          and MVIEW lateral +y, anterior +x, vertical +z; 2-D data anterior +x, vertical +y
+          (docs/axes.md).
+        type: [object, "null"]
+        additionalProperties: false
+        properties:
+          lateral:
+            description: Recording axis and sign towards the speaker's left, for example "+y"; 3-D data only.
+            type: string
+            pattern: "^[+-][xyz]$"
+          anterior:
+            description: Recording axis and sign towards the front (out of the mouth), for example "+x".
+            type: string
+            pattern: "^[+-][xyz]$"
+          vertical:
+            description: Recording axis and sign upwards, for example "+z" (2-D data "+y").
+            type: string
+            pattern: "^[+-][xyz]$"
+        required: [anterior, vertical]
         default: null
       options:
         description: Options of the reader, for example a channel mapping for Carstens .pos files ({channels {1 TT, 2 UL}}) or the column layout of a delimited table (see gnome.io.read_recording).
@@ -44,51 +74,60 @@ properties:
     description: The simulated speaker (used when corpus.simulate is true).
     type: object
     additionalProperties: false
+    default: {}
     properties:
       seed:
         description: Seed of the simulation; the same seed gives the same bytes.
         type: integer
         minimum: 0
+        default: 2008
       vowels:
         description: Vowels of the recorded corpus (labels of gnome.synth.VOWELS).
         type: array
         items: {type: string}
         minItems: 1
         uniqueItems: true
+        default: [a, e, i, o, u]
       consonants:
         description: Consonants of the recorded corpus (labels of gnome.synth.CONSONANTS).
         type: array
         items: {type: string}
         minItems: 1
         uniqueItems: true
+        default: [p, b, t, d, k, g, f, v, s, z, sh, ch, x, h, m, n, ng, l, r, j]
       reliable_vowels:
         description: Vowels of the VCVs captured with all but the badly tracked markers reliable.
         type: array
         items: {type: string}
         uniqueItems: true
+        default: [a, i, u]
       reliable_consonants:
         description: Consonants of the VCVs captured with all but the badly tracked markers reliable.
         type: array
         items: {type: string}
         uniqueItems: true
+        default: [d, g, j, l, p, r, sh, v, z]
       noise_mm:
         description: Standard deviation of the Gaussian marker noise, in mm.
         type: number
         minimum: 0
+        default: 0.15
       rate_hz:
         description: Frame rate of the simulated capture, in Hz.
         type: number
         exclusiveMinimum: 0
+        default: 100.0
   cleaning:
     description: Spike removal, gap filling and the choice of markers and utterances.
     type: object
     additionalProperties: false
-    required: [max_gap_frames]
+    default: {}
     properties:
       max_gap_frames:
         description: Longest gap, in frames, filled by interpolation; longer gaps stay missing.
         type: integer
         minimum: 0
+        default: 10
       fill_method:
         description: Interpolation of gaps, a not-a-knot cubic spline ("cubic") or a shape-preserving piecewise cubic ("pchip").
         enum: [cubic, pchip]
@@ -135,7 +174,7 @@ properties:
     description: Removal of rigid head motion.
     type: object
     additionalProperties: false
-    required: [method, reference]
+    default: {}
     properties:
       method:
         description: '"kabsch" (least-squares rigid), "weighted" (rigid with per-marker weights), "umeyama" (rigid with a scale factor), "affine" (the exact homogeneous transform from 4 reference markers), or "none" (data already head-corrected, as EMA systems deliver them).'
@@ -155,6 +194,7 @@ properties:
       reference:
         description: Reference configuration of the head markers, the Procrustes mean shape ("mean"), the first kept frame ("first") or a named frame ("frame").
         enum: [mean, first, frame]
+        default: mean
       reference_utterance:
         description: With reference "frame", the utterance holding the reference frame (default the first kept utterance).
         type: [string, "null"]
@@ -178,9 +218,11 @@ properties:
     description: Number of components of every model.
     type: integer
     minimum: 1
+    x-derived: the length of the guided models' guide set (the shortest, when they have several), 6 when no model is guided.
   models:
     description: The models to fit, by id (used in file names); each with its polynomial degree and guide set (null for a plain model).
     type: object
+    x-derived: 'the study''s four models, plain-linear, guided-linear, plain-cubic and guided-cubic (degrees 1, 1, 3, 3), the guided ones with the config''s only guide set, or the one named paper when there are several; plain-linear and plain-cubic alone when there is no guide set.'
     minProperties: 1
     propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
     additionalProperties:
@@ -199,6 +241,7 @@ properties:
   guide_sets:
     description: Named guide sets; each a list of components in the order they are found.
     type: object
+    default: {}
     propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
     additionalProperties:
       type: array
@@ -223,8 +266,9 @@ properties:
             type: string
             pattern: "^[xyz]{1,3}$"
   guide_candidates:
-    description: Pool of candidate articulator marker groups for the automatic ordering of guides (results/guides/order.csv); each with markers and optionally axes.
+    description: Pool of candidate articulator marker groups for the automatic ordering of guides (results/guides/order.csv), by name; each with markers and optionally axes.
     type: object
+    x-derived: the components of the guided models' guide set (that of guided-cubic when they differ), none when no model is guided.
     additionalProperties:
       type: object
       additionalProperties: false
@@ -232,34 +276,35 @@ properties:
       properties:
         markers: {type: array, items: {type: string}, minItems: 1, uniqueItems: true, description: "Markers of the group."}
         axes: {type: string, pattern: "^[xyz]{1,3}$", description: "Axes of those markers to use."}
-    default: {}
   sweep:
-    description: Parameter sweeps (the target rule sweep), each combination its own cached job.
+    description: Parameter sweeps (the target rule sweep), each combination its own cached job; the three lists are given together, or none of them (no sweep).
     type: object
     additionalProperties: false
+    default: {}
     properties:
       guide_sets:
         description: Guide sets to compare (names in guide_sets, or "plain" for the unguided model).
         type: array
         items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
-        minItems: 1
         uniqueItems: true
+        default: []
       degrees:
         description: Polynomial degrees to compare.
         type: array
         items: {type: integer, minimum: 1, maximum: 5}
-        minItems: 1
         uniqueItems: true
+        default: []
       alignments:
         description: Head alignment methods to compare.
         type: array
         items: {enum: [kabsch, weighted, umeyama, affine, none]}
-        minItems: 1
         uniqueItems: true
+        default: []
   validation:
     description: Held-out evaluation by whole utterances, and bootstrap confidence intervals of the claims.
     type: object
     additionalProperties: false
+    default: {}
     properties:
       scheme:
         description: '"leave-one-vowel-out" (train on two vowel contexts, test on the third), "k-fold" (k folds of utterances) or "leave-one-utterance-out".'
@@ -284,12 +329,13 @@ properties:
     description: How the paper's claims are checked.
     type: object
     additionalProperties: false
-    required: [components]
+    default: {}
     properties:
       components:
-        description: Number of components at which the models are compared.
+        description: Number of components at which the models are compared (at most n_components).
         type: integer
         minimum: 2
+        x-derived: n_components.
       variance_tolerance:
         description: Largest difference in variance explained (fraction) that counts as "about as much".
         type: number
@@ -305,15 +351,17 @@ properties:
     description: Figure settings.
     type: object
     additionalProperties: false
+    default: {}
     properties:
       extreme_components:
-        description: Number of components drawn at their extreme positions (the paper's Figure 3).
+        description: Number of components drawn at their extreme positions (the paper's Figure 3; at most n_components).
         type: integer
         minimum: 1
-        default: 5
+        x-derived: the smaller of 5 and n_components.
       mesh_triangles:
-        description: The mesh drawn over the markers in the component animations (results/animations/), as triangles of three marker names each, e.g. [[ULC, LMC, LLC]]; every name must be one of the model's markers. null triangulates the neutral face (frontal view; the plane of 2-D data).
-        type: [array, "null"]
+        description: The mesh drawn over the markers in Figure 3, the component animations and the explorer, as triangles of three marker names each, e.g. [[ULC, LMC, LLC]], or the path (relative to the project folder) of a triangle file with one triangle per line, three marker names separated by whitespace (by commas in a .csv file), `#` starting a comment line (docs/names-and-inputs.md); the file is an input of the rules that draw the mesh, so editing it redraws them. Every name must be one of the model's markers. null triangulates the neutral face (frontal view; the plane of 2-D data).
+        type: [array, string, "null"]
+        minLength: 1
         items:
           type: array
           items: {type: string, minLength: 1}

@@ -1,8 +1,8 @@
 """One component of a model moved from its minimum to its maximum training score and back.
 
 In: input.model (model file), wildcards.component (the component's number and name, as
-gnome.animate.component_slug makes it), params.mesh_triangles (triangles by marker names,
-or None to triangulate the neutral face).
+gnome.animate.component_slug makes it), input.mesh (a triangle file, when config names one) or
+params.mesh_triangles (triangles by marker names, or None to triangulate the neutral face).
 Out: output.gif (the animation: frontal and profile views, or one midsagittal panel),
 output.c3d and output.trc (the same frames as marker recordings, the model's marker names).
 """
@@ -21,7 +21,7 @@ if snakemake.wildcards.component not in slugs:
     )
 component = slugs.index(snakemake.wildcards.component)
 sweep = component_sweep(model, component)
-triangles = mesh_triangles(sweep.markers, sweep.neutral, snakemake.params.mesh_triangles)
+triangles = mesh_triangles(sweep.markers, sweep.neutral, snakemake.input.get("mesh", snakemake.params.mesh_triangles))
 title = f"{snakemake.wildcards.model}: component {component + 1}, {sweep.name}"
 write_gif(snakemake.output.gif, animation_images(sweep, triangles, title=title))
 recording = sweep_recording(sweep, source=title)

@@ -1,26 +1,41 @@
 """Remove spikes, fill short gaps and keep the markers and utterances that are complete.
 
-In: input.recordings (recording files of one session), params.reading (format, reader
-options, how to cut recordings into utterances), params.cleaning (keyword arguments of
-gnome.clean.clean_session).
-Out: output.frames (frames file of the kept markers and utterances),
+In: input.recordings (recording files of one session), input.intervals (the CSV of intervals
+that cuts them into utterances, when config names one), params.reading (format, reader
+options, how to cut recordings into utterances), params.axes (config corpus.axes: which
+recording axis points to the speaker's left, forward and up; null for the format's default),
+params.cleaning (keyword arguments of gnome.clean.clean_session).
+Out: output.frames (frames file of the kept markers and utterances, in the anatomical frame,
+with the recording axes it was read with as recording_axes),
 output.availability (utterance x marker share of frames present after filling),
 output.filled and output.spikes (samples filled, and removed as spikes, per utterance
 and marker), output.selection (every marker and utterance: kept or dropped, and why).
 """
 
+from gnome.axes import axes_to_array, session_axes
 from gnome.clean import clean_session
 from gnome.files import log_to, save_frames, write_csv
 from gnome.study import read_session
 
 log = log_to(snakemake.log[0])
 reading = snakemake.params.reading
+segments = reading["segments"]
+if "intervals" in snakemake.input.keys():
+    segments = {**segments, "intervals": snakemake.input.intervals}
 recordings = read_session(
     snakemake.input.recordings,
     format=reading["format"],
     options=reading["options"],
-    segments=reading["segments"],
+    segments=segments,
+    axes=snakemake.params.axes,
 )
+axes = session_axes(
+    snakemake.input.recordings,
+    format=reading["format"],
+    axes=snakemake.params.axes,
+    n_dims=next(iter(recordings.values())).n_dims,
+)
+log.info("recording axes: %s", axes.describe())
 session = clean_session(recordings, **snakemake.params.cleaning)
 selection = session.selection
 save_frames(
@@ -30,6 +45,7 @@ save_frames(
     utterance=session.utterance,
     frame=session.frame,
     rate_hz=session.rate_hz,
+    recording_axes=axes_to_array(axes.axes),
 )
 write_csv(session.availability, snakemake.output.availability, index=True)
 write_csv(session.filled, snakemake.output.filled, index=True)

@@ -9,12 +9,12 @@ import pandas as pd
 
 from gnome import Model
 from gnome.evaluate import match_truth, truth_correlations
-from gnome.files import load_frames, log_to, write_csv
+from gnome.files import load_frames, log_to, read_table, write_csv
 
 log = log_to(snakemake.log[0])
 frames = load_frames(snakemake.input.frames)
 truth, articulators = match_truth(
-    pd.read_csv(snakemake.input.truth), frames["utterance"], frames["frame"], source=snakemake.input.truth
+    read_table(snakemake.input.truth), frames["utterance"], frames["frame"], source=snakemake.input.truth
 )
 X = frames["coords"].reshape(frames["coords"].shape[0], -1)
 tables = []

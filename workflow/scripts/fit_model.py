@@ -1,17 +1,25 @@
 """Fit one model on the aligned frames and save it as a model file.
 
 In: input.frames (aligned frames file, with the head reference it was aligned onto),
-params.degree, params.guide_set (None for a plain model) and its name, params.n_components,
-params.max_gap (gap filling, recorded for encoding new recordings).
+input.selection (cleaning's selection.csv: a guide marker it dropped is named with the
+reason and the remedy before any fit), params.degree, params.guide_set (None for a plain
+model) and its name, params.n_components, params.max_gap (gap filling, recorded for encoding new recordings).
 Out: output.model (JSON model file, format gnome-model version 1).
 """
 
-from gnome.files import load_frames, log_to
+from gnome.files import load_frames, log_to, read_table
+from gnome.selection import require_kept
 from gnome.study import fit_study_model, save_study_model
 
 log = log_to(snakemake.log[0])
 frames = load_frames(snakemake.input.frames)
 params = snakemake.params
+require_kept(
+    params.guide_set,
+    read_table(snakemake.input.selection),
+    n_components=params.n_components,
+    context=f"guide set {params.guide_set_name!r}",
+)
 model, axes = fit_study_model(
     frames["coords"],
     frames["markers"].tolist(),

@@ -4,11 +4,9 @@ In: input.residual (CSV: utterance, frame, rms_mm), params.threshold_mm.
 Out: output.png, output.svg.
 """
 
-import pandas as pd
-
-from gnome.files import log_to
+from gnome.files import log_to, read_table
 from gnome.plots import plot_alignment_residual, save_figure
 
 log_to(snakemake.log[0])
-figure = plot_alignment_residual(pd.read_csv(snakemake.input.residual), threshold_mm=snakemake.params.threshold_mm)
+figure = plot_alignment_residual(read_table(snakemake.input.residual), threshold_mm=snakemake.params.threshold_mm)
 save_figure(figure, snakemake.output.png, snakemake.output.svg)

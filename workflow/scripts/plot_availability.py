@@ -4,14 +4,13 @@ In: input.availability (utterance x marker CSV), input.selection (kept or droppe
 Out: output.png, output.svg.
 """
 
-import pandas as pd
-
-from gnome.files import log_to
+from gnome.files import log_to, read_table
 from gnome.plots import plot_availability, save_figure
 
 log_to(snakemake.log[0])
-availability = pd.read_csv(snakemake.input.availability, index_col="utterance")
-selection = pd.read_csv(snakemake.input.selection)
+# Utterance and marker names stay as written: "0021" is not 21.
+availability = read_table(snakemake.input.availability, names=(), index="utterance")
+selection = read_table(snakemake.input.selection)
 kept = selection[selection["kept"]]
 figure = plot_availability(
     availability,

@@ -4,14 +4,12 @@ In: input.metrics (metrics CSV of all models), input.noise (noise floor estimate
 Out: output.png, output.svg.
 """
 
-import pandas as pd
-
-from gnome.files import log_to
+from gnome.files import log_to, read_table
 from gnome.plots import plot_marker_error, save_figure
 from gnome.study import noise_floor_mm
 
 log_to(snakemake.log[0])
 figure = plot_marker_error(
-    pd.read_csv(snakemake.input.metrics), noise_floor_mm=noise_floor_mm(pd.read_csv(snakemake.input.noise))
+    read_table(snakemake.input.metrics), noise_floor_mm=noise_floor_mm(read_table(snakemake.input.noise))
 )
 save_figure(figure, snakemake.output.png, snakemake.output.svg)

@@ -4,13 +4,11 @@ In: input.summary (sweep summary CSV), params.fixed (the varied dimension and th
 Out: output.png, output.svg.
 """
 
-import pandas as pd
-
-from gnome.files import log_to
+from gnome.files import log_to, read_table
 from gnome.plots import plot_sweep, save_figure
 
 log_to(snakemake.log[0])
 fixed = dict(snakemake.params.fixed)
 by = fixed.pop("by")
-figure = plot_sweep(pd.read_csv(snakemake.input.summary), by=by, fixed=fixed)
+figure = plot_sweep(read_table(snakemake.input.summary), by=by, fixed=fixed)
 save_figure(figure, snakemake.output.png, snakemake.output.svg)

@@ -4,11 +4,9 @@ In: input.metrics (metrics CSV of all models).
 Out: output.png, output.svg.
 """
 
-import pandas as pd
-
-from gnome.files import log_to
+from gnome.files import log_to, read_table
 from gnome.plots import plot_cumulative_variance, save_figure
 
 log_to(snakemake.log[0])
-figure = plot_cumulative_variance(pd.read_csv(snakemake.input.metrics))
+figure = plot_cumulative_variance(read_table(snakemake.input.metrics))
 save_figure(figure, snakemake.output.png, snakemake.output.svg)

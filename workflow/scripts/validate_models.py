@@ -1,41 +1,43 @@
 """Held-out measures of the study's four models, and bootstrap intervals of the claims.
 
-In: input.frames (aligned frames file), params.models (degree and guide set of each model),
+In: input.frames (aligned frames file), input.selection (cleaning's selection.csv, to name a
+guide marker that it dropped), params.models (degree and guide set of each model),
 params.guide_set_names (how messages name each guided model's guide set),
-params.n_components, params.validation (fold scheme, bootstrap resamples, seed),
+params.n_components, params.validation (fold scheme, k, bootstrap resamples, seed),
 params.components, params.tolerance, params.relative_threshold (as for the claims).
-Out: output.heldout (CSV: model, fold, components, held-out measures; fold "pooled"
-pools the folds), output.bootstrap (CSV: per claim, its margin and percentile interval).
+Out: output.heldout (CSV: model, fold, components, held-out measures, scheme, n_folds, note;
+fold "pooled" pools the folds; the folds are as many as config's k allows on the utterances
+cleaning kept, and none, with the reason in note, when the session cannot be split),
+output.bootstrap (CSV: per claim, its margin, percentile interval and a note).
 """
 
-import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from gnome.files import load_frames, log_to, write_csv
-from gnome.study import heldout_measures, make_folds
-from gnome.validation import bootstrap_claims
+from gnome.files import load_frames, log_to, read_table, write_csv
+from gnome.selection import require_kept
+from gnome.validation import plan_folds, validate_session
 
 log = log_to(snakemake.log[0])
 frames = load_frames(snakemake.input.frames)
 params = snakemake.params
 validation = params.validation
 markers = frames["markers"].tolist()
-folds = make_folds(frames["utterance"], scheme=validation["scheme"], k=validation["k"], seed=validation["seed"])
+selection = read_table(snakemake.input.selection)
+for name, settings in params.models.items():
+    require_kept(
+        settings["guide_set"], selection, n_components=params.n_components,
+        context=params.guide_set_names.get(name, "guide set"),
+    )
+plan = plan_folds(frames["utterance"], scheme=validation["scheme"], k=validation["k"], seed=validation["seed"])
+log.info("held-out evaluation: %s", plan.note)
 # Many small fits: one BLAS thread each is faster than two competing ones.
 with threadpool_limits(limits=snakemake.threads):
-    tables = [
-        heldout_measures(
-            frames["coords"], markers, frames["utterance"], name=name, folds=folds,
-            n_components=params.n_components, guide_set_name=params.guide_set_names.get(name, "guide set"),
-            **settings,
-        )
-        for name, settings in params.models.items()
-    ]
-    write_csv(pd.concat(tables, ignore_index=True), snakemake.output.heldout)
-    bootstrap = bootstrap_claims(
-        frames["coords"], markers, frames["utterance"], models=params.models,
-        n_boot=validation["bootstrap"], seed=validation["seed"], components=params.components,
-        tolerance=params.tolerance, relative_threshold=params.relative_threshold,
+    heldout, bootstrap = validate_session(
+        frames["coords"], markers, frames["utterance"], models=params.models, plan=plan,
+        n_components=params.n_components, n_boot=validation["bootstrap"], seed=validation["seed"],
+        components=params.components, tolerance=params.tolerance, relative_threshold=params.relative_threshold,
+        guide_set_names=params.guide_set_names,
     )
+write_csv(heldout, snakemake.output.heldout)
 write_csv(bootstrap, snakemake.output.bootstrap)
-log.info("%d folds (%s), %d bootstrap resamples", len(folds), validation["scheme"], validation["bootstrap"])
+log.info("bootstrap: %s", bootstrap["note"].iloc[0])

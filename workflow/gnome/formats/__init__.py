@@ -6,4 +6,7 @@ One module per format: :mod:`.c3d`, :mod:`.trc`, :mod:`.vicon_csv`, :mod:`.carst
 keyword-only options and returns a :class:`gnome.io.Recording` or raises
 :class:`gnome.io.RecordingError`; :func:`gnome.io.read_recording` picks the reader
 and adds the checks every format shares (markers without data, implausible units).
+Every reader is bounded by the file it reads: the limits (decoded bytes per byte of
+file, an absolute cap, strict decimal numbers in text) are in :mod:`._common` and
+docs/formats.md.
 """

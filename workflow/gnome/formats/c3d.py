@@ -15,6 +15,14 @@ of files with one corrupted byte. This parser reads nothing the file does not ho
 every length, count and offset is checked against the file size before use, and the
 parameter walk only moves forward, so a corrupt file is a RecordingError, never a
 crash or a hang. ezc3d is still used for writing (:func:`gnome.io.write_c3d`).
+
+Memory. The walk records where each parameter's data lie and decodes only the
+parameters the reader uses (POINT and TRIAL counts, scale, rate, units, labels and
+the lists of non-marker points), numbers no further than their first values, so a
+parameter section that declares millions of empty strings or values costs nothing.
+The point data are read as a view of the file's bytes; only the x, y, z of the
+points are converted (float64), never the analog samples between them. A read
+takes the file's bytes plus about twice the returned coordinates.
 """
 
 from __future__ import annotations
@@ -22,6 +30,7 @@ from __future__ import annotations
 import math
 import os
 import struct
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +47,14 @@ MAX_PARAMETER_ENTRIES = 20_000
 
 #: At most this many strings in one character parameter (empty strings take no bytes).
 MAX_STRINGS = 65_535
+
+#: Numeric parameters are decoded no further than this many values (the reader uses
+#: the first one or two).
+MAX_NUMBERS = 16
+
+#: DEC floats are converted this many frames at a time, so the conversion's
+#: temporary arrays stay small.
+DEC_FRAMES_PER_STEP = 4096
 
 
 class _Corrupt(Exception):
@@ -103,11 +120,42 @@ class _Decoder:
         return np.frombuffer(self.data, self.order + "i2", count, offset).astype(np.int64)
 
 
-def _parameter_value(decoder: _Decoder, offset: int, limit: int, where: str):
-    """Decode a parameter's type, dimensions and data starting at ``offset``.
+@dataclass(frozen=True)
+class _Parameter:
+    """Where a parameter's data lie: type (-1 char, 1 byte, 2 int16, 4 float), dimensions, first byte."""
 
-    Returns the value (list of str for characters, ndarray in Fortran order for
-    numbers) and the offset just past the data. Nothing past ``limit`` is read.
+    data_type: int
+    dims: tuple[int, ...]
+    start: int
+
+    def numbers(self, decoder: _Decoder) -> np.ndarray:
+        """The first values (at most :data:`MAX_NUMBERS`), flat; empty for characters."""
+        if self.data_type == -1:
+            return np.zeros(0)
+        count = min(math.prod(self.dims) if self.dims else 1, MAX_NUMBERS)
+        if self.data_type == 1:
+            return np.frombuffer(decoder.data, np.int8, count, self.start).astype(np.int64)
+        if self.data_type == 2:
+            return decoder.int16s(self.start, count, "parameter data")
+        return decoder.floats(self.start, count, "parameter data")
+
+    def strings(self, decoder: _Decoder) -> list[str]:
+        """The strings of a character parameter; empty for numbers."""
+        if self.data_type != -1:
+            return []
+        raw = decoder.data[self.start : self.start + (math.prod(self.dims) if self.dims else 1)]
+        if len(self.dims) <= 1:
+            return [raw.decode("latin-1")]
+        # dims[0] is the length of each string, the other dimensions count them.
+        length, n_strings = self.dims[0], math.prod(self.dims[1:])
+        return [raw[index * length : (index + 1) * length].decode("latin-1") for index in range(n_strings)]
+
+
+def _parameter_value(decoder: _Decoder, offset: int, limit: int, where: str) -> tuple[_Parameter, int]:
+    """Check a parameter's type, dimensions and data starting at ``offset``, decoding nothing.
+
+    Returns where its data lie and the offset just past them. Nothing past
+    ``limit`` is read.
     """
     data_type = decoder.int8(offset, f"{where}: data type")
     n_dims = decoder.uint8(offset + 1, f"{where}: number of dimensions")
@@ -115,33 +163,19 @@ def _parameter_value(decoder: _Decoder, offset: int, limit: int, where: str):
         raise _Corrupt(f"{where}: data type {data_type} is not one of -1, 1, 2, 4")
     if n_dims > 7:
         raise _Corrupt(f"{where}: {n_dims} dimensions, C3D allows at most 7")
-    dims = [decoder.uint8(offset + 2 + index, f"{where}: dimensions") for index in range(n_dims)]
+    dims = tuple(decoder.uint8(offset + 2 + index, f"{where}: dimensions") for index in range(n_dims))
     start = offset + 2 + n_dims
     count = math.prod(dims) if dims else 1
     size = count * abs(data_type)
     if start + size > limit:
         raise _Corrupt(f"{where}: its {size} bytes of data run past the parameter's end")
-    raw = decoder.data[start : start + size]
-    if data_type == -1:
-        if n_dims <= 1:
-            value = [raw.decode("latin-1")]
-        else:
-            # dims[0] is the length of each string, the other dimensions count them.
-            length, n_strings = dims[0], math.prod(dims[1:])
-            if n_strings > MAX_STRINGS:
-                raise _Corrupt(f"{where}: {n_strings} strings, more than {MAX_STRINGS}")
-            value = [raw[index * length : (index + 1) * length].decode("latin-1") for index in range(n_strings)]
-    elif data_type == 1:
-        value = np.frombuffer(raw, np.int8).astype(np.int64).reshape(dims, order="F")
-    elif data_type == 2:
-        value = decoder.int16s(start, count, where).reshape(dims, order="F")
-    else:
-        value = decoder.floats(start, count, where).reshape(dims, order="F")
-    return value, start + size
+    if data_type == -1 and n_dims > 1 and math.prod(dims[1:]) > MAX_STRINGS:
+        raise _Corrupt(f"{where}: {math.prod(dims[1:])} strings, more than {MAX_STRINGS}")
+    return _Parameter(data_type, dims, start), start + size
 
 
-def _parameters(decoder: _Decoder, start: int, limit: int) -> dict[str, dict[str, object]]:
-    """The parameter section as {GROUP: {PARAMETER: value}}, read from ``start`` up to ``limit``.
+def _parameters(decoder: _Decoder, start: int, limit: int) -> dict[str, dict[str, _Parameter]]:
+    """The parameter section as {GROUP: {PARAMETER: where its data lie}}, from ``start`` up to ``limit``.
 
     Each entry is: name length (int8, negative if locked, 0 ends the section),
     group id (int8, negative for a group, the group's number for a parameter), the
@@ -150,7 +184,7 @@ def _parameters(decoder: _Decoder, start: int, limit: int) -> dict[str, dict[str
     followed by the offsets, which must move forward, so the walk ends.
     """
     group_names: dict[int, str] = {}
-    entries: list[tuple[int, str, object]] = []
+    entries: list[tuple[int, str, _Parameter]] = []
     position = start
     for _ in range(MAX_PARAMETER_ENTRIES):
         if position + 2 > limit:
@@ -182,44 +216,48 @@ def _parameters(decoder: _Decoder, start: int, limit: int) -> dict[str, dict[str
         position = next_position
     else:
         raise _Corrupt(f"more than {MAX_PARAMETER_ENTRIES} parameter entries")
-    parameters: dict[str, dict[str, object]] = {name: {} for name in group_names.values()}
+    parameters: dict[str, dict[str, _Parameter]] = {name: {} for name in group_names.values()}
     for group_id, name, value in entries:
         if group_id in group_names:
             parameters[group_names[group_id]][name] = value
     return parameters
 
 
-def _get(parameters, group: str, name: str):
+def _get(parameters, group: str, name: str) -> _Parameter | None:
     return parameters.get(group, {}).get(name)
 
 
-def _count(value, what: str) -> int | None:
+def _numbers(decoder: _Decoder, parameters, group: str, name: str) -> np.ndarray:
+    """The first values of a numeric parameter, flat; empty if absent or characters."""
+    parameter = _get(parameters, group, name)
+    return np.zeros(0) if parameter is None else parameter.numbers(decoder)
+
+
+def _strings(decoder: _Decoder, parameters, group: str, name: str) -> list[str]:
+    """The strings of a character parameter; empty if absent or numbers."""
+    parameter = _get(parameters, group, name)
+    return [] if parameter is None else parameter.strings(decoder)
+
+
+def _count(values: np.ndarray, what: str) -> int | None:
     """A count or block number stored as an int16 (read unsigned) or float parameter."""
-    if value is None or isinstance(value, list) or np.size(value) == 0:
+    if values.size == 0:
         return None
-    number = float(np.ravel(value)[0])
+    number = float(values[0])
     if not math.isfinite(number):
         raise _Corrupt(f"{what} is {number}")
     number = int(number)
     return number + 65536 if number < 0 else number
 
 
-def _strings(value) -> list[str]:
-    if value is None:
-        return []
-    if isinstance(value, list):
-        return [str(item) for item in value]
-    return []
-
-
-def _point_labels(parameters) -> list[str]:
-    """POINT:LABELS followed by POINT:LABELS2, LABELS3, ... (used past 255 points)."""
-    labels = _strings(_get(parameters, "POINT", "LABELS"))
+def _point_labels(decoder: _Decoder, parameters, n_points: int) -> list[str]:
+    """POINT:LABELS followed by POINT:LABELS2, LABELS3, ... (used past 255 points), up to ``n_points``."""
+    labels = _strings(decoder, parameters, "POINT", "LABELS")
     index = 2
-    while (more := _get(parameters, "POINT", f"LABELS{index}")) is not None:
-        labels.extend(_strings(more))
+    while len(labels) < n_points and (more := _get(parameters, "POINT", f"LABELS{index}")) is not None:
+        labels.extend(more.strings(decoder))
         index += 1
-    return [label.strip() for label in labels]
+    return [label.strip() for label in labels[:n_points]]
 
 
 def _frame_count(decoder: _Decoder, parameters, first: int, last: int) -> int:
@@ -229,23 +267,53 @@ def _frame_count(decoder: _Decoder, parameters, first: int, last: int) -> int:
     if last != 0xFFFF:
         return count
     candidates = [count]
-    frames = _count(_get(parameters, "POINT", "FRAMES"), "POINT:FRAMES")
+    frames = _count(_numbers(decoder, parameters, "POINT", "FRAMES"), "POINT:FRAMES")
     if frames is not None:
         candidates.append(frames)
-    start_field = _get(parameters, "TRIAL", "ACTUAL_START_FIELD")
-    end_field = _get(parameters, "TRIAL", "ACTUAL_END_FIELD")
-    if (
-        isinstance(start_field, np.ndarray)
-        and isinstance(end_field, np.ndarray)
-        and start_field.size >= 2
-        and end_field.size >= 2
-    ):
-        start_words = np.ravel(start_field).astype(np.int64) & 0xFFFF
-        end_words = np.ravel(end_field).astype(np.int64) & 0xFFFF
+    start_field = _numbers(decoder, parameters, "TRIAL", "ACTUAL_START_FIELD")
+    end_field = _numbers(decoder, parameters, "TRIAL", "ACTUAL_END_FIELD")
+    if start_field.size >= 2 and end_field.size >= 2:
+        start_words = start_field.astype(np.int64) & 0xFFFF
+        end_words = end_field.astype(np.int64) & 0xFFFF
         trial_first = int(start_words[0] + (start_words[1] << 16))
         trial_last = int(end_words[0] + (end_words[1] << 16))
         candidates.append(max(trial_last - trial_first + 1, 0))
     return max(candidates)
+
+
+def _point_coords(
+    decoder: _Decoder, offset: int, n_frames: int, frame_values: int, n_points: int, scale: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(coords (n_frames, n_points, 3) float64 as stored times the scale of integer data,
+    invalid (n_frames, n_points) bool: a negative fourth word) of the 3-D data section.
+
+    The frames are a view of the file; only the points' words are converted.
+    """
+    is_float = scale < 0
+    count = n_frames * frame_values
+    decoder._need(offset, count * (4 if is_float else 2), "point data")
+    if is_float and decoder.processor == 85:
+        words = np.frombuffer(decoder.data, "<u2", 2 * count, offset).reshape(n_frames, frame_values, 2)
+        points = words[:, : 4 * n_points].reshape(n_frames, n_points, 4, 2)
+        coords = np.empty((n_frames, n_points, 3))
+        invalid = np.empty((n_frames, n_points), dtype=bool)
+        for first in range(0, n_frames, DEC_FRAMES_PER_STEP):
+            step = slice(first, first + DEC_FRAMES_PER_STEP)
+            values = _dec_to_float(points[step])
+            coords[step] = values[:, :, :3]
+            invalid[step] = values[:, :, 3] < 0
+        return coords, invalid
+    storage = decoder.order + ("f4" if is_float else "i2")
+    frames = np.frombuffer(decoder.data, storage, count, offset).reshape(n_frames, frame_values)
+    points = frames[:, : 4 * n_points].reshape(n_frames, n_points, 4)
+    # The fourth word (a float whose integer part holds the camera mask and the
+    # residual, or an int16) is negative when the point is invalid.
+    invalid = points[:, :, 3] < 0
+    with np.errstate(invalid="ignore"):  # signalling NaNs in float32 warn when widened
+        coords = points[:, :, :3].astype(np.float64)
+    if not is_float:
+        coords *= scale
+    return coords, invalid
 
 
 def read_c3d(path: str | os.PathLike, *, include_non_markers: bool = False) -> Recording:
@@ -294,31 +362,24 @@ def _read(data: bytes, path: Path, *, include_non_markers: bool) -> Recording:
     parameter_end = min((data_start - 1) * BLOCK, len(data))
     parameters = _parameters(decoder, base + 4, parameter_end)
 
-    used = _count(_get(parameters, "POINT", "USED"), "POINT:USED")
+    used = _count(_numbers(decoder, parameters, "POINT", "USED"), "POINT:USED")
     if used is not None and used != n_points:
         raise _Corrupt(f"POINT:USED is {used} but the header says {n_points} points")
-    start_parameter = _count(_get(parameters, "POINT", "DATA_START"), "POINT:DATA_START")
+    start_parameter = _count(_numbers(decoder, parameters, "POINT", "DATA_START"), "POINT:DATA_START")
     if start_parameter is not None and start_parameter != data_start:
         raise _Corrupt(f"POINT:DATA_START is block {start_parameter} but the header says block {data_start}")
     if not math.isfinite(scale) or scale == 0:
         raise _Corrupt(f"the header's point scale is {scale}")
-    point_scale = _get(parameters, "POINT", "SCALE")
-    if (
-        isinstance(point_scale, np.ndarray)
-        and point_scale.size
-        and (float(np.ravel(point_scale)[0]) < 0) != (scale < 0)
-    ):
-        raise _Corrupt(
-            f"POINT:SCALE {float(np.ravel(point_scale)[0])} and the header's scale {scale} disagree on the storage"
-        )
+    point_scale = _numbers(decoder, parameters, "POINT", "SCALE")
+    if point_scale.size and (float(point_scale[0]) < 0) != (scale < 0):
+        raise _Corrupt(f"POINT:SCALE {float(point_scale[0])} and the header's scale {scale} disagree on the storage")
     if n_points == 0:
         raise RecordingError(f"{label}: has no points")
 
     n_frames = _frame_count(decoder, parameters, first, last)
     if n_frames == 0:
         raise RecordingError(f"{label}: has no frames")
-    is_float = scale < 0
-    value_size = 4 if is_float else 2
+    value_size = 4 if scale < 0 else 2
     frame_values = 4 * n_points + n_analog
     frame_bytes = frame_values * value_size
     offset = (data_start - 1) * BLOCK
@@ -327,37 +388,26 @@ def _read(data: bytes, path: Path, *, include_non_markers: bool) -> Recording:
         raise RecordingError(
             f"{label}: truncated, the header announces {n_frames} frames but only {available} could be read"
         )
-    if is_float:
-        values = decoder.floats(offset, n_frames * frame_values, "point data")
-    else:
-        values = decoder.int16s(offset, n_frames * frame_values, "point data").astype(np.float64)
-    points = values.reshape(n_frames, frame_values)[:, : 4 * n_points].reshape(n_frames, n_points, 4)
-    if is_float:
-        # The fourth word is a float whose integer part holds the camera mask (high
-        # byte) and the residual (low byte); negative means the point is invalid.
-        invalid = points[:, :, 3] < 0
-        coords = points[:, :, :3].copy()
-    else:
-        invalid = points[:, :, 3] < 0
-        coords = points[:, :, :3] * scale
+    coords, invalid = _point_coords(decoder, offset, n_frames, frame_values, n_points, scale)
 
-    labels = _point_labels(parameters)
+    labels = _point_labels(decoder, parameters, n_points)
     if len(labels) < n_points:
         raise RecordingError(f"{label}: POINT:LABELS has {len(labels)} labels for {n_points} points")
-    labels = labels[:n_points]
     repeated = sorted({name for name in labels if labels.count(name) > 1})
     if repeated:
         raise RecordingError(f"{label}: point labels are repeated: {', '.join(repeated)}")
 
-    units_value = _strings(_get(parameters, "POINT", "UNITS"))
+    units_value = _strings(decoder, parameters, "POINT", "UNITS")
     units = units_value[0].strip().lower() if units_value else ""
     if units == "":
         units = "mm"
     if units not in UNIT_TO_MM:
-        raise RecordingError(f"{label}: POINT:UNITS {units!r} is not a length unit (known: {', '.join(UNIT_TO_MM)})")
+        raise RecordingError(
+            f"{label}: POINT:UNITS {units[:20]!r} is not a length unit (known: {', '.join(UNIT_TO_MM)})"
+        )
 
-    rate_value = _get(parameters, "POINT", "RATE")
-    rate_hz = float(np.ravel(rate_value)[0]) if isinstance(rate_value, np.ndarray) and rate_value.size else 0.0
+    rate_value = _numbers(decoder, parameters, "POINT", "RATE")
+    rate_hz = float(rate_value[0]) if rate_value.size else 0.0
     if not math.isfinite(rate_hz) or rate_hz <= 0:
         rate_hz = header_rate
     if not math.isfinite(rate_hz) or rate_hz <= 0:
@@ -365,7 +415,7 @@ def _read(data: bytes, path: Path, *, include_non_markers: bool) -> Recording:
 
     not_markers: set[str] = set()
     for name in NON_MARKER_POINT_PARAMETERS:
-        not_markers.update(item.strip() for item in _strings(_get(parameters, "POINT", name)))
+        not_markers.update(item.strip() for item in _strings(decoder, parameters, "POINT", name))
     is_marker = np.array([name not in not_markers for name in labels])
     keep = np.arange(n_points) if include_non_markers else np.flatnonzero(is_marker)
     if keep.size == 0:
@@ -374,8 +424,12 @@ def _read(data: bytes, path: Path, *, include_non_markers: bool) -> Recording:
         raise RecordingError(f"{label}: a marker point has an empty label")
 
     factor = np.where(is_marker, UNIT_TO_MM[units], 1.0)[keep]
-    coords = coords[:, keep, :] * factor[None, :, None]
-    missing = invalid[:, keep] | np.isnan(coords).any(axis=2) | np.all(coords == 0.0, axis=2)
+    if keep.size < n_points:
+        coords, invalid = coords[:, keep, :], invalid[:, keep]
+    coords *= factor[None, :, None]
+    missing = invalid
+    missing |= np.isnan(coords).any(axis=2)
+    missing |= np.all(coords == 0.0, axis=2)
     coords[missing] = np.nan
     return Recording(
         coords=np.ascontiguousarray(coords),

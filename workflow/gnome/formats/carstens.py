@@ -16,6 +16,14 @@ values, in the same order, at 200 Hz.
 
 A ``NaN`` coordinate is a missing sample. Channels are numbered from 1 and named
 ``ch1``, ``ch2``, ... unless a mapping names them.
+
+Versions. The first line ``AG50xDATA_V003`` is the only header version known
+here (:data:`KNOWN_HEADERS`). A file that starts with any other header line (the
+letters ``AG`` and two more letters or digits, or a line of 8 or more printable
+ASCII characters and a line break) is refused, naming the line it found, rather
+than read as headerless AG500 data: its header would become a frame of absurd
+coordinates. Headerless AG500 data start like that by chance about once in a
+million files.
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io import Recording, RecordingError
-from ._common import file_label, read_whole
+from ._common import decimal, file_label, iter_lines, read_whole, whole_number
 
 KIND = "Carstens .pos"
 AG501_MAGIC = b"AG50xDATA_V003"
@@ -41,22 +49,33 @@ FLOAT_BYTES = 4
 #: A header announcing more channels than this is taken as corrupt.
 MAX_CHANNELS = 1024
 
+#: First lines of the headers this reader knows, and the model each belongs to.
+KNOWN_HEADERS = {AG501_MAGIC: "AG501"}
+
+#: How a header line starts, as opposed to float32 data: ``AG`` and two letters or
+#: digits, or 8 to 62 printable ASCII characters ending in a line break.
+HEADER_LIKE = re.compile(rb"AG[0-9A-Za-z]{2}|[\x20-\x7e]{8,62}\r?\n")
+
+
+def _header_line(data: bytes) -> bytes | None:
+    """The first line of ``data`` (at most 64 bytes, without the line break) if the file
+    starts like a text header, else None (headerless AG500 data)."""
+    if not HEADER_LIKE.match(data):
+        return None
+    end = data.find(b"\n", 0, 64)
+    return data[: end if end >= 0 else 64].rstrip(b"\r")
+
 
 def _ag501_header(data: bytes, label: str) -> tuple[int, float, int]:
     """(number of channels, rate in Hz, header size in bytes) of an AG501 file."""
     first_end = data.find(b"\n", 0, 64)
-    first = data[: first_end if first_end >= 0 else 64].rstrip(b"\r")
-    if first != AG501_MAGIC:
-        raise RecordingError(
-            f"{label}: wrong magic line {first[:20].decode('latin-1')!r}, expected {AG501_MAGIC.decode()!r} (AG501)"
-        )
     second_end = data.find(b"\n", first_end + 1, first_end + 1 + 32)
     size_text = data[first_end + 1 : second_end if second_end >= 0 else first_end + 1].strip()
-    if second_end < 0 or not size_text.isdigit():
+    header_size = whole_number(size_text.decode("latin-1"))
+    if second_end < 0 or header_size is None:
         raise RecordingError(
             f"{label}: the second line should be the header size in decimal digits, got {size_text[:20]!r}"
         )
-    header_size = int(size_text)
     if header_size < second_end + 1 or header_size > len(data):
         raise RecordingError(
             f"{label}: header size {header_size} bytes does not fit a file of {len(data)} bytes "
@@ -64,27 +83,28 @@ def _ag501_header(data: bytes, label: str) -> tuple[int, float, int]:
         )
     text = data[second_end + 1 : header_size].split(b"\x00", 1)[0].decode("latin-1")
     entries = {}
-    for line in text.splitlines():
+    for _, line in iter_lines(text):
         key, equals, value = line.partition("=")
-        if equals:
+        if equals and key.strip() in ("NumberOfChannels", "SamplingFrequencyHz"):
             entries[key.strip()] = value.strip()
     absent = [key for key in ("NumberOfChannels", "SamplingFrequencyHz") if key not in entries]
     if absent:
         raise RecordingError(f"{label}: the header lacks {', '.join(absent)}")
     channels_text = entries["NumberOfChannels"]
-    if not channels_text.isdigit() or not 1 <= int(channels_text) <= MAX_CHANNELS:
+    n_channels = whole_number(channels_text, max_digits=9)
+    if n_channels is None or not 1 <= n_channels <= MAX_CHANNELS:
         raise RecordingError(
-            f"{label}: NumberOfChannels {channels_text!r} is not a number of channels from 1 to {MAX_CHANNELS}"
+            f"{label}: NumberOfChannels {channels_text[:20]!r} is not a number of channels from 1 to {MAX_CHANNELS}"
         )
     try:
-        rate_hz = float(entries["SamplingFrequencyHz"])
+        rate_hz = decimal(entries["SamplingFrequencyHz"])
     except ValueError:
         rate_hz = math.nan
     if not math.isfinite(rate_hz) or rate_hz <= 0:
         raise RecordingError(
-            f"{label}: SamplingFrequencyHz {entries['SamplingFrequencyHz']!r} is not a positive number"
+            f"{label}: SamplingFrequencyHz {entries['SamplingFrequencyHz'][:20]!r} is not a positive number"
         )
-    return int(channels_text), rate_hz, header_size
+    return n_channels, rate_hz, header_size
 
 
 def _channel_number(key, label: str, n_channels: int, option: str) -> int:
@@ -148,7 +168,8 @@ def read_pos(
     """Read a Carstens AG500 or AG501 .pos file.
 
     The model is told by the first line: ``AG50xDATA_V003`` makes an AG501 file
-    (header as in the module notes), anything else a headerless AG500 file (12
+    (header as in the module notes), another header line is refused (see the
+    module notes), and data without a header are a headerless AG500 file (12
     channels, 200 Hz).
 
     Parameters
@@ -175,16 +196,25 @@ def read_pos(
     Raises
     ------
     RecordingError
-        If the file is empty, an AG501 header is malformed (wrong magic line, bad
-        size line, a missing or invalid NumberOfChannels or SamplingFrequencyHz),
+        If the file is empty, starts with a header of an unknown version, an
+        AG501 header is malformed (bad size line, a missing or invalid
+        NumberOfChannels or SamplingFrequencyHz),
         the data are not a whole number of frames (truncated or corrupt), a mapping
         names a channel the file does not have, or names repeat; the message names
         the file.
     """
     path = Path(path)
     data = read_whole(path, KIND)
-    if data.startswith(b"AG50"):
-        model = "AG501"
+    first_line = _header_line(data)
+    if first_line is not None:
+        if first_line not in KNOWN_HEADERS:
+            known = ", ".join(f"{line.decode()!r} ({model})" for line, model in KNOWN_HEADERS.items())
+            raise RecordingError(
+                f"{file_label(KIND, path)}: wrong magic line, the file starts with the header line "
+                f"{first_line[:40].decode('latin-1')!r}, which is not a known .pos version "
+                f"(known: {known}; AG500 files have no header)"
+            )
+        model = KNOWN_HEADERS[first_line]
         label = file_label(f"Carstens {model} .pos", path)
         n_channels, rate_hz, header_size = _ag501_header(data, label)
     else:
@@ -201,11 +231,13 @@ def read_pos(
             f"({n_channels} channels x {VALUES_PER_CHANNEL} float32); truncated or corrupt"
         )
     chosen = _selection(channels, drop, label, n_channels)
-    frames = np.frombuffer(body, "<f4").reshape(-1, n_channels, VALUES_PER_CHANNEL)
-    with np.errstate(invalid="ignore"):  # signalling NaNs warn when widened
-        coords = frames[:, [number - 1 for number, _ in chosen], :3].astype(np.float64)
     names = [name for _, name in chosen]
     repeated = sorted({name for name in names if names.count(name) > 1})
     if repeated:
         raise RecordingError(f"{label}: channel names are repeated: {', '.join(repeated)}")
+    frames = np.frombuffer(body, "<f4").reshape(-1, n_channels, VALUES_PER_CHANNEL)  # a view of the file
+    coords = np.empty((frames.shape[0], len(chosen), 3))
+    with np.errstate(invalid="ignore"):  # signalling NaNs warn when widened
+        for position, (number, _) in enumerate(chosen):
+            coords[:, position] = frames[:, number - 1, :3]
     return Recording(coords=coords, markers=names, rate_hz=rate_hz, source=str(path))

@@ -46,10 +46,11 @@ SEGMENT_TOLERANCE_S = 0.05
 
 
 def _text(value) -> str:
+    """A char array as one line of text: its rows joined by spaces."""
     if isinstance(value, str):
         return value.strip()
-    if isinstance(value, list) and all(isinstance(item, str) for item in value):
-        return " ".join(item.strip() for item in value)
+    if isinstance(value, np.ndarray) and value.dtype.kind == "U" and value.ndim == 1:
+        return " ".join(str(item).strip() for item in value)
     return ""
 
 
@@ -122,7 +123,9 @@ def read_mview(path: str | os.PathLike) -> Recording:
     Raises
     ------
     RecordingError
-        If the file is not a readable MAT-file, holds no struct array with NAME,
+        If the file is not a readable MAT-file (corrupt, cut short, or decoding
+        to more than :func:`gnome.formats._common.decoded_limit` allows: 32
+        bytes per byte of file, 1 GiB in all), holds no struct array with NAME,
         SRATE and SIGNAL, has no sensor, sensors disagree in rate, frame count or
         dimension, a sensor name repeats, or segment times are not [start, end]
         within the recording (OFFS are read as seconds); the message names the
@@ -135,6 +138,7 @@ def read_mview(path: str | os.PathLike) -> Recording:
         variables = load_mat(data)
     except MatFileError as problem:
         raise RecordingError(f"{label}: cannot be read as a MAT-file ({problem})") from None
+    del data  # the arrays keep what they view of it
     signals = _pick_variable(variables, path, label)
     absent = [field for field in ("NAME", "SRATE", "SIGNAL") if field not in signals.fields]
     if absent:
@@ -183,6 +187,6 @@ def read_mview(path: str | os.PathLike) -> Recording:
             f"{label}: {first.tier} {first.label!r} at {first.start_s:g}-{first.end_s:g} s lies outside the "
             f"{longest:g} s of the recording (OFFS are read as [start, end] in seconds)"
         )
-    with np.errstate(invalid="ignore"):
-        coords = np.stack([block.astype(np.float64) for block in columns], axis=1)
+    with np.errstate(invalid="ignore"):  # one allocation: the sensors' columns are views of the file
+        coords = np.stack(columns, axis=1, dtype=np.float64)
     return Recording(coords=coords, markers=names, rate_hz=rates[0], source=str(path), segments=segments)

@@ -14,19 +14,35 @@ mapping is plain data, so it can sit in the workflow's YAML config::
 
 and is passed as ``read_recording(path, format="table", **mapping)``. The keys are
 the keyword options of :func:`read_table`, documented there.
+
+Cells are decimal numbers (``-12.5``, ``.5``, ``1.5e-3``); the ``missing_values``
+spellings mean a gap; anything else, ``inf``, ``nan`` when it is not a missing
+value, hex and Python's ``1_0`` included, is refused with its line and column.
+Lines are read one at a time and the mapped cells gathered in a compact float64
+buffer, so a read takes the text and about twice the returned coordinates.
 """
 
 from __future__ import annotations
 
 import math
 import os
+from array import array
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from ..io import Recording, RecordingError
-from ._common import decode_text, file_label, read_whole
+from ._common import (
+    DecodeBudget,
+    decimal,
+    decode_text,
+    file_label,
+    iter_lines,
+    not_a_number,
+    quick_cells,
+    read_whole,
+)
 
 KIND = "table"
 
@@ -154,7 +170,8 @@ def read_table(
     if markers is None:
         raise RecordingError(
             f"{label}: a table needs a column mapping, markers={{name: [x_column, y_column(, z_column)]}} "
-            "(or pass format= if the file is not a table)"
+            "(config corpus.options, gnome --option markers=...; or pass format= if the file is not a table: "
+            "config corpus.format, gnome --format)"
         )
     if not isinstance(markers, Mapping) or not markers:
         raise RecordingError(f"{label}: markers must be a non-empty mapping of name to columns, got {markers!r}")
@@ -173,21 +190,19 @@ def read_table(
     split_by = None if delimiter == "whitespace" else delimiter
     missing = {str(value).strip().lower() for value in missing_values}
 
-    lines = decode_text(read_whole(path, KIND), path, KIND).splitlines()
-    numbered = [(number, line) for number, line in enumerate(lines, start=1)][skip_rows:]
+    data = read_whole(path, KIND)
+    budget = DecodeBudget(label, len(data))
+    text = decode_text(data, path, KIND)
+    del data
+    lines = iter_lines(text)
+    for _ in zip(range(skip_rows), lines):
+        pass
     names = None
     if header:
-        if not numbered:
+        header_line = next(lines, None)
+        if header_line is None:
             raise RecordingError(f"{label}: no header line after skipping {skip_rows} lines")
-        names = _split(numbered[0][1], split_by)
-        numbered = numbered[1:]
-    rows = [
-        (number, line)
-        for number, line in numbered
-        if line.strip() and not (comment and line.lstrip().startswith(comment))
-    ]
-    if not rows:
-        raise RecordingError(f"{label}: has no data lines")
+        names = _split(header_line[1], split_by)
 
     marker_columns = []
     for name, columns in markers.items():
@@ -208,24 +223,36 @@ def read_table(
         raise RecordingError(f"{label}: column(s) {twice} are mapped more than once")
     needed = max(used) + 1
 
-    values = np.empty((len(rows), len(used)))
-    for row, (number, line) in enumerate(rows):
+    values = array("d")
+    line_numbers = array("q")
+    for number, line in lines:
+        if not line.strip() or (comment and line.lstrip().startswith(comment)):
+            continue
         cells = _split(line, split_by)
         if len(cells) < needed:
             raise RecordingError(
                 f"{label}: line {number} has {len(cells)} columns, the mapping needs {needed} (a truncated file?)"
             )
-        for position, column in enumerate(used):
+        # Twice the values: the buffer, then the Recording's coordinates.
+        budget.charge(2 * 8 * len(used) + 8, f"line {number} of {len(used)} mapped columns")
+        line_numbers.append(number)
+        quick = quick_cells(line, [cells[column] for column in used], missing)
+        if quick is not None:
+            values.extend(quick)
+            continue
+        for column in used:
             cell = cells[column]
             if cell.lower() in missing:
-                values[row, position] = math.nan
+                values.append(math.nan)
                 continue
             try:
-                values[row, position] = float(cell)
+                values.append(decimal(cell))
             except ValueError:
-                raise RecordingError(
-                    f"{label}: line {number}, column {column}: {cell[:20]!r} is not a number"
-                ) from None
+                raise not_a_number(label, number, column, cell) from None
+    if not line_numbers:
+        raise RecordingError(f"{label}: has no data lines")
+    values = np.frombuffer(values, dtype=np.float64).reshape(len(line_numbers), len(used))
+    rows = line_numbers
 
     n_frames, n_markers = len(rows), len(marker_columns)
     coords = values[:, : len(flat)].reshape(n_frames, n_markers, len(marker_columns[0])) * scale_to_mm
@@ -233,7 +260,7 @@ def read_table(
     if time_index is not None:
         times = values[:, extra] * time_scale_to_s
         extra += 1
-        rate_hz = _rate_from_times(times, label, [number for number, _ in rows])
+        rate_hz = _rate_from_times(times, label, rows)
     if valid_index is not None:
         flags = values[:, extra]
         coords[~(np.nan_to_num(flags, nan=0.0) != 0)] = np.nan

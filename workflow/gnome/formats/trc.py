@@ -14,8 +14,15 @@ Layout (tabs between cells; line ends ``\\n`` or ``\\r\\n``)::
 Line 3 holds the values of the keys on line 2, matched by name. Line 4 names each
 marker in the first of its three columns (after Frame# and Time); line 5 labels the
 axes. Each data line holds the frame number, the time and x, y, z per marker; an
-empty cell (or ``NaN``) is a gap, and trailing empty cells may be left out. Units
-are ``mm``, ``cm`` or ``m``.
+empty cell (or ``NaN``, in any case) is a gap, and trailing empty cells may be left
+out. Coordinates are decimal numbers (``-12.5``, ``1.5e-3``); anything else,
+``inf``, hex and Python's ``1_0`` included, is refused with its line and column.
+Units are ``mm``, ``cm`` or ``m``.
+
+NumFrames x NumMarkers is checked against the file's size
+(:func:`gnome.formats._common.decoded_limit`) before the coordinates are
+allocated, and lines are read one at a time, so a read takes the text and the
+returned coordinates (twice, while the Recording is built), nothing per line.
 """
 
 from __future__ import annotations
@@ -27,7 +34,19 @@ import numpy as np
 
 from ..files import atomic_path
 from ..io import Recording, RecordingError, _as_3d
-from ._common import decode_text, file_label, length_factor, parse_cell, positive_number, read_whole
+from ._common import (
+    DecodeBudget,
+    decode_text,
+    file_label,
+    iter_lines,
+    length_factor,
+    not_a_number,
+    parse_cell,
+    positive_number,
+    quick_cells,
+    read_whole,
+    whole_number,
+)
 
 KIND = "TRC"
 
@@ -66,20 +85,26 @@ def read_trc(path: str | os.PathLike) -> Recording:
     RecordingError
         If the first line does not start with ``PathFileType``, a needed key is
         missing or not a number, the units are unknown, the marker names do not
-        match NumMarkers or repeat, a cell is not a number, or the number of data
-        lines is not NumFrames (a truncated file); the message names the file.
+        match NumMarkers or repeat, a cell is not a decimal number (line and
+        column named), the number of data lines is not NumFrames (a truncated
+        file), or NumFrames x NumMarkers is more than the file could hold; the
+        message names the file.
     """
     path = Path(path)
     label = file_label(KIND, path)
-    text = decode_text(read_whole(path, KIND), path, KIND)
-    lines = text.splitlines()
-    if not lines or not lines[0].startswith("PathFileType"):
-        first = lines[0][:40] if lines else ""
+    data = read_whole(path, KIND)
+    budget = DecodeBudget(label, len(data))
+    text = decode_text(data, path, KIND)
+    del data
+    lines = iter_lines(text)
+    header_lines = [line for _, (_, line) in zip(range(5), lines)]
+    if not header_lines or not header_lines[0].startswith("PathFileType"):
+        first = header_lines[0][:40] if header_lines else ""
         raise RecordingError(f"{label}: wrong magic line, the first line is {first!r}, not 'PathFileType ...'")
-    if len(lines) < 5:
-        raise RecordingError(f"{label}: truncated, {len(lines)} lines, fewer than the 5 header lines")
-    keys = [cell.strip() for cell in lines[1].split("\t")]
-    values = [cell.strip() for cell in lines[2].split("\t")]
+    if len(header_lines) < 5:
+        raise RecordingError(f"{label}: truncated, {len(header_lines)} lines, fewer than the 5 header lines")
+    keys = [cell.strip() for cell in header_lines[1].split("\t")]
+    values = [cell.strip() for cell in header_lines[2].split("\t")]
     header = dict(zip(keys, values))
     absent = [key for key in REQUIRED_KEYS if not header.get(key)]
     if absent:
@@ -87,23 +112,26 @@ def read_trc(path: str | os.PathLike) -> Recording:
     rate_hz = positive_number(header["DataRate"], path, KIND, "DataRate")
     counts = {}
     for key in ("NumFrames", "NumMarkers"):
-        if not header[key].isdigit():
-            raise RecordingError(f"{label}: {key} {header[key]!r} is not a whole number")
-        counts[key] = int(header[key])
+        counts[key] = whole_number(header[key])
+        if counts[key] is None:
+            raise RecordingError(f"{label}: {key} {header[key][:20]!r} is not a whole number")
     n_frames, n_markers = counts["NumFrames"], counts["NumMarkers"]
     factor = length_factor(header["Units"], path, KIND, "Units")
     if n_markers == 0:
         raise RecordingError(f"{label}: NumMarkers is 0")
 
-    name_cells = [cell.strip() for cell in lines[3].split("\t")]
+    name_cells = [cell.strip() for cell in header_lines[3].split("\t")]
     if name_cells[:2] != ["Frame#", "Time"]:
-        raise RecordingError(f"{label}: line 4 should start with Frame# and Time, got {lines[3][:40]!r}")
-    markers = [name_cells[2 + 3 * index] if 2 + 3 * index < len(name_cells) else "" for index in range(n_markers)]
+        raise RecordingError(f"{label}: line 4 should start with Frame# and Time, got {header_lines[3][:40]!r}")
+    named = (len(name_cells) - 2 + 2) // 3  # marker columns line 4 reaches
+    markers = [name_cells[2 + 3 * index] for index in range(min(n_markers, named))]
     nameless = [index + 1 for index, name in enumerate(markers) if name == ""]
-    if nameless:
+    if nameless or n_markers > named:
+        nameless += list(range(named + 1, min(n_markers, named + 5) + 1))
+        more = " ..." if n_markers > named + 5 else ""
         raise RecordingError(
             f"{label}: NumMarkers is {n_markers} but line 4 names no marker in column(s) "
-            f"{', '.join(str(3 + 3 * (number - 1)) for number in nameless)} (for marker(s) {nameless})"
+            f"{', '.join(str(3 + 3 * (number - 1)) for number in nameless)}{more} (for marker(s) {nameless}{more})"
         )
     extra = [cell for index, cell in enumerate(name_cells[2:]) if cell and (index % 3 or index // 3 >= n_markers)]
     if extra:
@@ -111,20 +139,22 @@ def read_trc(path: str | os.PathLike) -> Recording:
     repeated = sorted({name for name in markers if markers.count(name) > 1})
     if repeated:
         raise RecordingError(f"{label}: marker names are repeated: {', '.join(repeated)}")
-    axis_cells = [cell.strip().upper() for cell in lines[4].split("\t")]
+    axis_cells = [cell.strip().upper() for cell in header_lines[4].split("\t")]
     if len(axis_cells) < 5 or not (
         axis_cells[2].startswith("X") and axis_cells[3].startswith("Y") and axis_cells[4].startswith("Z")
     ):
-        raise RecordingError(f"{label}: line 5 should label the axes X1 Y1 Z1 ..., got {lines[4][:40]!r}")
+        raise RecordingError(f"{label}: line 5 should label the axes X1 Y1 Z1 ..., got {header_lines[4][:40]!r}")
 
     width = 2 + 3 * n_markers
-    ends_cleanly = text.endswith(("\n", "\r"))
-    rows = []
-    data_lines = [(number, line) for number, line in enumerate(lines[5:], start=6) if line.strip()]
-    if len(data_lines) != n_frames:
-        problem = "truncated, " if len(data_lines) < n_frames else ""
-        raise RecordingError(f"{label}: {problem}NumFrames is {n_frames} but the file has {len(data_lines)} data lines")
-    for position, (number, line) in enumerate(data_lines):
+    budget.charge(2 * n_frames * (width - 2) * 8, f"NumFrames {n_frames} x NumMarkers {n_markers} coordinates")
+    coords = np.empty((n_frames, width - 2))
+    row, short_last = 0, None
+    for number, line in lines:
+        if not line.strip():
+            continue
+        if row == n_frames:  # more data lines than announced: count them for the message
+            row += 1 + sum(1 for _, rest in lines if rest.strip())
+            break
         cells = line.split("\t")
         if len(cells) > width:
             if any(cell.strip() for cell in cells[width:]):
@@ -132,19 +162,25 @@ def read_trc(path: str | os.PathLike) -> Recording:
                     f"{label}: line {number} has {len(cells)} cells, more than the {width} of {n_markers} markers"
                 )
             cells = cells[:width]
-        elif len(cells) < width and position == len(data_lines) - 1 and not ends_cleanly:
-            raise RecordingError(
-                f"{label}: truncated, the last line ({number}) stops after {len(cells)} of {width} cells"
-            )
-        cells = cells[2:] + [""] * (width - len(cells))
-        try:
-            rows.append([parse_cell(cell) for cell in cells])
-        except ValueError:
-            bad = next(index for index, cell in enumerate(cells) if not _is_number(cell))
-            raise RecordingError(
-                f"{label}: line {number}, column {bad + 3}: {cells[bad].strip()[:20]!r} is not a number"
-            ) from None
-    coords = np.array(rows, dtype=np.float64).reshape(n_frames, n_markers, 3) * factor
+        short_last = (number, len(cells)) if len(cells) < width else None
+        values = quick_cells(line, cells[2:])
+        if values is None:
+            try:
+                values = [parse_cell(cell) for cell in cells[2:]]
+            except ValueError:
+                column = next(index for index, cell in enumerate(cells) if index >= 2 and not _is_number(cell))
+                raise not_a_number(label, number, column + 1, cells[column]) from None
+        coords[row, : len(values)] = values
+        coords[row, len(values) :] = np.nan
+        row += 1
+    if row != n_frames:
+        problem = "truncated, " if row < n_frames else ""
+        raise RecordingError(f"{label}: {problem}NumFrames is {n_frames} but the file has {row} data lines")
+    if short_last is not None and not text.endswith(("\n", "\r")):
+        number, n_cells = short_last
+        raise RecordingError(f"{label}: truncated, the last line ({number}) stops after {n_cells} of {width} cells")
+    coords = coords.reshape(n_frames, n_markers, 3)
+    coords *= factor
     return Recording(coords=coords, markers=markers, rate_hz=rate_hz, source=str(path))
 
 

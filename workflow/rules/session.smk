@@ -1,0 +1,31 @@
+# The recordings as they are, before any work. Every marker and utterance the config names
+# is checked against them when the workflow starts (a dry run too), from the table
+# check_session writes, or from the recordings themselves when that table is not current.
+
+
+check_session_at_start()
+
+
+rule check_session:
+    input:
+        unpack(intervals_input),
+        recordings=recording_files(),
+        library=library("io", "axes", "clean", "config", "files", "study"),
+    output:
+        recordings=SESSION_TABLE,
+        reading=SESSION_READING,
+    log:
+        "results/logs/check_session.log",
+    conda:
+        "../envs/gnome.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        reading=reading_options(),
+        axes=config["corpus"]["axes"],
+        checked=checked_config(),
+        made_with=session_reading(),
+    script:
+        "../scripts/check_session.py"
