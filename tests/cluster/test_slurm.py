@@ -144,9 +144,9 @@ def test_a_sweep_on_slurm_runs_as_slurm_jobs_in_groups_and_equals_a_local_run(cl
     assert len(compared) == fits + 1
 
 
-def test_the_readme_runs_the_cluster_command_of_the_test():
-    readme = (REPO / "README.md").read_text()
-    assert "snakemake " + " ".join(CLUSTER_COMMAND) in readme
+def test_the_manual_gives_the_cluster_command_of_the_test():
+    manual = (REPO / "docs" / "cluster.md").read_text()
+    assert "snakemake " + " ".join(CLUSTER_COMMAND) in manual
 
 
 def rule_blocks():
