@@ -37,7 +37,9 @@ include: "workflow/rules/sweep.smk"
 include: "workflow/rules/animate.smk"
 include: "workflow/rules/audit.smk"
 include: "workflow/rules/explore.smk"
+include: "workflow/rules/export.smk"
 include: "workflow/rules/summary.smk"
+include: "workflow/rules/cleanup.smk"
 
 
 rule all:

@@ -52,17 +52,93 @@ def test_file_checksums_name_files_inside_the_root_relative_to_it(tmp_path):
         audit.file_checksums([tmp_path / "nothing.c3d"])
 
 
-def test_package_versions_list_python_first_then_the_installed_versions():
-    table = audit.package_versions(["numpy", "pandas", "no-such-distribution-gnome"])
-    assert table["package"].tolist() == ["python", "numpy", "pandas", "no-such-distribution-gnome"]
+def test_package_versions_list_every_installed_distribution_once_by_name():
+    table = audit.package_versions()
+    assert table.columns.tolist() == ["package", "version"]
+    names = table["package"].tolist()
+    assert names == sorted(set(names)), "sorted by name, each once"
+    assert all(re.fullmatch(r"[a-z0-9]+(-[a-z0-9]+)*", name) for name in names), names
+    installed = {}
+    for distribution in metadata.distributions():
+        if distribution.metadata["Name"]:
+            installed.setdefault(re.sub(r"[-_.]+", "-", distribution.metadata["Name"]).lower(), distribution.version)
+    assert dict(zip(table["package"], table["version"])) == installed
     versions = dict(zip(table["package"], table["version"]))
-    assert versions["python"] == f"{platform.python_version()} ({platform.python_implementation()})"
-    assert versions["numpy"] == np.__version__ == metadata.version("numpy")
+    assert versions["numpy"] == np.__version__
     assert versions["pandas"] == pd.__version__
-    assert versions["no-such-distribution-gnome"] == "not installed"
-    default = audit.package_versions()
-    assert {"gnome-workflow", "snakemake", "scipy", "nbconvert", "ipykernel"} <= set(default["package"])
-    assert (default["version"] != "not installed").all(), default
+    # The packages that compute the fits, which the audit once left out.
+    for name in ("gnome-workflow", "numba", "llvmlite", "threadpoolctl", "scipy", "snakemake"):
+        assert versions[name] == metadata.version(name)
+
+
+def platform_values(table):
+    assert table.columns.tolist() == ["section", "name", "value"]
+    assert all(isinstance(value, str) for value in table.to_numpy().ravel())
+    assert not table.duplicated(["section", "name"]).any()
+    return {(section, name): value for section, name, value in table.to_numpy()}
+
+
+def test_platform_table_records_the_python_build_the_os_and_numbas_target():
+    import llvmlite.binding
+    import numba
+
+    values = platform_values(audit.platform_table())
+    assert values["python", "version"] == platform.python_version()
+    assert values["python", "implementation"] == platform.python_implementation()
+    assert values["python", "build"] == ", ".join(platform.python_build())
+    assert values["python", "compiler"] == platform.python_compiler()
+    assert values["os", "platform"] == platform.platform()
+    assert values["os", "libc"] == " ".join(part for part in platform.libc_ver() if part)
+    assert values["os", "machine"] == platform.machine()
+    assert values["numba", "version"] == numba.__version__
+    assert values["numba", "threading layer"] == numba.threading_layer()
+    assert values["numba", "threads launched"] == str(numba.config.NUMBA_NUM_THREADS)
+    host = llvmlite.binding.get_host_cpu_name()
+    assert values["numba", "host CPU (llvmlite)"] == host
+    if numba.config.CPU_NAME is None:
+        assert (values["numba", "target CPU"], values["numba", "target CPU from"]) == (host, "host")
+        assert values["numba", "target CPU features"] == numba.core.codegen.get_host_cpu_features()
+
+
+def test_platform_table_follows_numba_cpu_name_and_the_thread_variables(monkeypatch):
+    import numba
+
+    # What NUMBA_CPU_NAME=generic sets when numba reads its environment.
+    monkeypatch.setattr(numba.config, "CPU_NAME", "generic")
+    monkeypatch.setattr(numba.config, "CPU_FEATURES", "")
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Prescott")
+    monkeypatch.setenv("NUMBA_CPU_NAME", "generic")
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    values = platform_values(audit.platform_table())
+    assert values["numba", "target CPU"] == "generic"
+    assert values["numba", "target CPU from"] == "NUMBA_CPU_NAME"
+    assert values["numba", "target CPU features"] == ""
+    assert values["environment", "OPENBLAS_CORETYPE"] == "Prescott"
+    assert values["environment", "NUMBA_CPU_NAME"] == "generic"
+    assert values["environment", "OMP_NUM_THREADS"] == "unset"
+    assert {name for section, name in values if section == "environment"} == set(audit.THREAD_AND_TARGET_VARIABLES)
+
+
+def test_platform_table_lists_each_blas_and_openmp_library_with_its_threads_now():
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    table = audit.platform_table()
+    libraries = sorted(threadpool_info(), key=lambda info: (info["user_api"], info["filepath"]))
+    # numpy's and scipy's BLAS at least; numba's threading layer may add an OpenMP library.
+    assert sum(info["user_api"] == "blas" for info in libraries) >= 1
+    values = platform_values(table)
+    sections = [section for section in dict.fromkeys(table["section"]) if section.startswith(("blas", "openmp"))]
+    assert len(sections) == len(libraries)
+    for section, info in zip(sections, libraries):
+        assert section.startswith(info["user_api"] + " ")
+        assert values[section, "library"] == info["internal_api"]
+        assert values[section, "threads"] == str(info["num_threads"])
+        assert values[section, "version"] == (info.get("version") or "unknown")
+        shown = values[section, "file"]
+        assert shown == info["filepath"] or info["filepath"].endswith(shown.removeprefix("sys.prefix/"))
+    with threadpool_limits(limits=1, user_api="blas"):
+        limited = platform_values(audit.platform_table())
+    assert all(limited[section, "threads"] == "1" for section in sections if section.startswith("blas"))
 
 
 SELECTION = pd.DataFrame(

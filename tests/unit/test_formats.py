@@ -289,9 +289,9 @@ def pos_frames(n_frames=10, n_channels=4, seed=30):
 def build_ag501(frames, *, rate="250", magic=b"AG50xDATA_V003", pad_to=None, extra=""):
     """An AG501 .pos file: magic line, header size line, key=value lines, float32 frames."""
     text = f"NumberOfChannels={frames.shape[1]}\nSamplingFrequencyHz={rate}\n{extra}".encode()
-    size = len(magic) + 1 + 11 + len(text)
+    size = len(magic) + 1 + 9 + len(text)
     size = max(size, pad_to or 0)
-    header = (magic + b"\n" + b"%010d\n" % size + text).ljust(size, b"\x00")
+    header = (magic + b"\n" + b"%08d\n" % size + text).ljust(size, b"\x00")
     return header + np.ascontiguousarray(frames, dtype="<f4").tobytes()
 
 

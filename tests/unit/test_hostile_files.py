@@ -9,7 +9,7 @@ files with huge declared sizes, cells that Python's ``float`` reads but no forma
 limits are those of :mod:`gnome.formats._common` (docs/formats.md).
 
 Resource bounds are measured in a fresh interpreter: peak resident memory
-(``resource.getrusage``'s ``ru_maxrss``, the interpreter with numpy and gnome included) at most
+(the address space's high-water mark, VmHWM, the interpreter with numpy and gnome included) at most
 200 MB, and the read at most 1 s. Both are bounds, not benchmarks: the refusals take a few
 milliseconds and a few MB, where the readers before these limits took gigabytes and minutes.
 """
@@ -474,10 +474,21 @@ def test_the_bombs_are_well_formed_when_small():
 
 CHILD = r"""
 import json, resource, sys, time
+
+
+def peak_kb():
+    # VmHWM belongs to this process's address space; ru_maxrss would carry over the peak of
+    # the process that started it (the test runner), since Linux keeps it across exec.
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+
+
 limit = int(sys.argv[3])
 resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 from gnome.io import RecordingError, read_recording
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = peak_kb()
 started = time.perf_counter()
 try:
     recording = read_recording(sys.argv[1], **json.loads(sys.argv[2]))
@@ -486,7 +497,7 @@ except RecordingError as error:
     outcome = {"error": str(error)}
 outcome["seconds"] = time.perf_counter() - started
 outcome["before_mb"] = before / 1024
-outcome["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+outcome["peak_mb"] = peak_kb() / 1024
 print(json.dumps(outcome))
 """
 

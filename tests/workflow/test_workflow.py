@@ -213,8 +213,13 @@ def test_lint_and_format_are_clean():
     lint = subprocess.run(
         [*SNAKEMAKE, "--lint", "--snakefile", str(REPO / "Snakefile")], capture_output=True, text=True, cwd=REPO
     )
-    assert lint.returncode == 0, lint.stdout + lint.stderr
-    assert "Lints for" not in lint.stdout + lint.stderr, lint.stdout + lint.stderr
+    # The software is pinned for the whole workflow (constraints.txt, docs/environment.md), not per
+    # rule, so the one lint allowed is the one asking every rule for a conda env or a container.
+    output = lint.stdout + lint.stderr
+    found = {line.strip() for line in output.splitlines() if line.startswith("    * ")}
+    assert found <= {"* Specify a conda environment or container for each rule.:"}, output
+    # --lint exits with 1 when it found lints, 0 when none; anything else is an error.
+    assert lint.returncode == (1 if found else 0), output
     snakefmt = shutil.which("snakefmt") or str(Path(sys.executable).parent / "snakefmt")
     files = [str(REPO / "Snakefile"), *map(str, sorted((REPO / "workflow/rules").glob("*.smk")))]
     formatted = subprocess.run([snakefmt, "--check", *files], capture_output=True, text=True)

@@ -26,7 +26,13 @@ its pass, and, where its Gram matrix is ill-conditioned, :func:`power_rows`,
 
 Passes cut the frames into fixed chunks (or blocks dealt to lanes, block i to
 lane i % lanes), each summed on its own and added in order, so the result does
-not depend on the number of threads.  BLAS is scipy's, called by symbol.
+not depend on the number of threads.  No loop allows the compiler to reorder
+its sums or to fuse a multiplication into an addition (numba's ``fastmath``):
+with that freedom the order of additions was the compiler's choice, so the same
+fit gave other last digits on a first run (compiling) than from the cache, and
+on CPUs with other vector widths or ``NUMBA_CPU_NAME=generic``.  Dot products
+keep four running sums in a fixed order instead (:func:`_dot`).  BLAS is
+scipy's, called by symbol; its kernels are picked per CPU (docs/reproducibility.md).
 """
 
 from __future__ import annotations
@@ -195,12 +201,24 @@ def shifted_moments(X, shift):  # pragma: no cover
     return total_sums, total_squares
 
 
-@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"})
+@numba.njit(nogil=True, cache=True)
 def _dot(a, b):  # pragma: no cover
-    total = 0.0
-    for i in range(a.size):
-        total += a[i] * b[i]
-    return total
+    """``a @ b`` in a fixed order: four running sums (elements i % 4), added pairwise at the end.
+
+    Written out, so the compiler may run the four sums in one vector register
+    but never reorders them: the result is the same on any CPU.
+    """
+    n = a.size
+    body = n - n % 4
+    sum0 = sum1 = sum2 = sum3 = 0.0
+    for i in range(0, body, 4):
+        sum0 += a[i] * b[i]
+        sum1 += a[i + 1] * b[i + 1]
+        sum2 += a[i + 2] * b[i + 2]
+        sum3 += a[i + 3] * b[i + 3]
+    for i in range(body, n):
+        sum0 += a[i] * b[i]
+    return (sum0 + sum1) + (sum2 + sum3)
 
 
 @numba.njit(nogil=True, cache=True)
@@ -215,7 +233,7 @@ def _hermite_values(z, roots, value):  # pragma: no cover
         value[k + 1] = (z * value[k] - roots[k] * value[k - 1]) / roots[k + 1]
 
 
-@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz", "contract"})
+@numba.njit(nogil=True, cache=True)
 def _fitted_offsets(fitted, weights, start, out):  # pragma: no cover
     """``out = weights @ fitted[:, start : start + out.size]``: what the earlier components
     take from the scores of a chunk's frames."""
@@ -246,10 +264,7 @@ def _chunk_gram(hermite, fitted, first, start, stop, gram, cross):  # pragma: no
 FRAMES_AT_ONCE = 4
 
 
-# Reassociation lets the compiler vectorise the dot products and contraction fuse
-# their multiplications and additions; X is finite (checked by the first pass),
-# and the rounding stays that of a dot product.
-@numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz", "contract"})
+@numba.njit(parallel=True, nogil=True, cache=True)
 def score_products(X, mean, constant, direction, fitted, weights, inverse_scale, first, hermite, scores):  # pragma: no cover
     """One pass of a plain polynomial component.
 
@@ -372,7 +387,7 @@ def _chunk_totals(partial, moments, grams, crosses, mean, first):  # pragma: no 
     return product, summary, gram, cross
 
 
-@numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz"})
+@numba.njit(parallel=True, nogil=True, cache=True)
 def score_products_in_cache(X, mean, constant, direction, fitted, weights, inverse_scale, first, hermite, scores, chunk_rows, copy):  # pragma: no cover
     """:func:`score_products` for an X that stays in cache from one pass to the next.
 
@@ -400,9 +415,7 @@ def score_products_in_cache(X, mean, constant, direction, fitted, weights, inver
         high = -np.inf
         for i in range(start, stop):
             row = X[i]
-            score = 0.0
-            for j in range(p):
-                score += row[j] * direction[j]
+            score = _dot(row, direction)
             if copy:
                 out = buffer[i - start]
                 for j in range(p):
@@ -426,7 +439,7 @@ def score_products_in_cache(X, mean, constant, direction, fitted, weights, inver
     return _chunk_totals(partial, moments, grams, crosses, mean, first)
 
 
-@numba.njit(parallel=True, nogil=True, cache=True, fastmath={"reassoc", "nsz", "contract"})
+@numba.njit(parallel=True, nogil=True, cache=True)
 def score_ranges(X, rows, constant):  # pragma: no cover
     """The minimum and maximum over frames of each column of ``X @ rows.T - constant``
     (rows: (m, n_vars) of float64), the scores never stored.
@@ -467,7 +480,7 @@ def score_ranges(X, rows, constant):  # pragma: no cover
     return low, high
 
 
-@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"}, error_model="numpy")
+@numba.njit(nogil=True, cache=True, error_model="numpy")
 def orthonormal_rows(Q):  # pragma: no cover
     """Classical Gram-Schmidt with one reorthogonalisation of the rows of ``Q`` (m, n), in
     place; returns the upper triangular ``T`` (m, m) with ``rows = T^T Q``.
@@ -497,7 +510,7 @@ def orthonormal_rows(Q):  # pragma: no cover
     return T
 
 
-@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"})
+@numba.njit(nogil=True, cache=True)
 def monomial_triangular(Q, scores, score_mean, score_std):  # pragma: no cover
     """``T = Q P^T`` (upper triangle) for the monomial rows ``P = [1, z, ..., z**(m-1)]`` of
     ``z = (scores - score_mean) / score_std``, for orthonormal rows ``Q`` (m, n) spanning them."""
@@ -648,7 +661,7 @@ def centred_columns(X, columns, mean, out):  # pragma: no cover
             row[i] = X[i, column] - centre
 
 
-@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"}, error_model="numpy")
+@numba.njit(nogil=True, cache=True, error_model="numpy")
 def guide_scores(residual, direction, out):  # pragma: no cover
     """Fill ``out`` with ``direction @ residual`` (residual as rows, (g, n)); return its mean,
     standard deviation, minimum and maximum."""
@@ -666,7 +679,7 @@ def guide_scores(residual, direction, out):  # pragma: no cover
     return score_mean, np.sqrt(squares / n), np.min(out), np.max(out)
 
 
-@numba.njit(nogil=True, cache=True, fastmath={"reassoc", "nsz"}, error_model="numpy")
+@numba.njit(nogil=True, cache=True, error_model="numpy")
 def power_rows(scores, score_mean, score_std, out):  # pragma: no cover
     """Fill ``out`` (m, n) with ``[1, z, ..., z**(m-1)]`` of ``z = (scores - score_mean) / score_std``."""
     m, n = out.shape

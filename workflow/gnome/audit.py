@@ -2,30 +2,39 @@
 
 The tables of the audit notebook (``workflow/notebooks/audit.py.ipynb``) are computed here, so
 the notebook stays a sequence of readable calls and every table is tested: checksums of files
-(:func:`file_checksums`), the versions of the software (:func:`package_versions`), the
-counts of cleaning (:func:`selection_counts`, :func:`marker_cleaning`), the head fit's residual
-(:func:`residual_summary`, :func:`worst_utterances`), the data the models were fitted on
-(:func:`frames_summary`), and the claims and the ground truth in short form.
+(:func:`file_checksums`), the software (:func:`package_versions`, every installed distribution;
+:func:`platform_table`, the Python build, the OS, numba's target CPU, the BLAS and OpenMP
+libraries and their threads), the counts of cleaning (:func:`selection_counts`,
+:func:`marker_cleaning`), the head fit's residual (:func:`residual_summary`,
+:func:`worst_utterances`), the data the models were fitted on (:func:`frames_summary`), and the
+claims and the ground truth in short form.
 
 :func:`clean_notebook` and :func:`notebook_html` turn the executed notebook into the files a
 reviewer reads: the notebook without the parts that change from run to run (execution times,
 the job's own paths in Snakemake's preamble cell), and an HTML page that needs no network.
+
+Names in the notebook's text (markers, files) come from the recordings and the config, so they
+pass through :func:`markdown_text` before they reach Markdown; tables are rendered by pandas,
+which escapes their cells, index and header for HTML.
 """
 
 from __future__ import annotations
 
 import hashlib
+import html
 import os
+import re
 import platform
+import sys
 from collections.abc import Iterable, Sequence
 from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import threadpoolctl
 
 __all__ = [
-    "AUDITED_PACKAGES",
     "PREAMBLE_NOTE",
     "claims_summary",
     "clean_notebook",
@@ -33,32 +42,27 @@ __all__ = [
     "frames_summary",
     "ground_truth_summary",
     "marker_cleaning",
+    "markdown_text",
     "notebook_errors",
     "notebook_html",
     "package_versions",
+    "platform_table",
     "residual_summary",
     "selection_counts",
     "sha256_file",
     "worst_utterances",
 ]
 
-#: Distributions whose versions the audit lists, after Python itself.
-AUDITED_PACKAGES = (
-    "gnome-workflow",
-    "numpy",
-    "scipy",
-    "pandas",
-    "matplotlib",
-    "pillow",
-    "ezc3d",
-    "pyyaml",
-    "threadpoolctl",
-    "snakemake",
-    "nbformat",
-    "nbconvert",
-    "nbclient",
-    "ipykernel",
-    "jupyter-core",
+#: Environment variables that set the thread counts or the target CPU of the compiled code.
+THREAD_AND_TARGET_VARIABLES = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "OPENBLAS_CORETYPE",
+    "NUMBA_NUM_THREADS",
+    "NUMBA_THREADING_LAYER",
+    "NUMBA_CPU_NAME",
+    "NUMBA_CPU_FEATURES",
 )
 
 #: What replaces the source of Snakemake's preamble cell in the cleaned notebook.
@@ -69,6 +73,22 @@ PREAMBLE_NOTE = (
 )
 #: The tag Snakemake gives its preamble cell.
 PREAMBLE_TAG = "snakemake-job-properties"
+
+
+#: Markdown's punctuation (CommonMark lets a backslash escape any ASCII punctuation).
+_MARKDOWN_PUNCTUATION = re.compile(r"([\\`*_{}\[\]()#+\-.!|~:])")
+
+
+def markdown_text(value) -> str:
+    """``str(value)`` as Markdown that renders as exactly that text: no markup, no HTML.
+
+    Markdown passes HTML through, so ``& < > " '`` become character references (which it
+    renders as the characters themselves); the rest of its punctuation is escaped with a
+    backslash, so that a star, underscore, backquote, bracket or hash in a name starts no
+    emphasis, code, link or heading; line breaks become spaces (a name is one line of text).
+    """
+    text = " ".join(str(value).splitlines())
+    return html.escape(_MARKDOWN_PUNCTUATION.sub(r"\\\1", text), quote=True)
 
 
 # --------------------------------------------------------------------------------------------
@@ -122,24 +142,111 @@ def file_checksums(paths: Iterable[str | os.PathLike], *, root: str | os.PathLik
     return pd.DataFrame(rows, columns=["file", "bytes", "sha256"]).astype({"bytes": "int64"})
 
 
-def package_versions(packages: Sequence[str] = AUDITED_PACKAGES) -> pd.DataFrame:
-    """Python's version and implementation, then the installed version of each distribution.
+def _normalized(name: str) -> str:
+    """A distribution's name as pip and the lock file write it (PEP 503)."""
+    return re.sub(r"[-_.]+", "-", name).lower()
 
-    Versions come from the installed distributions' metadata (:func:`importlib.metadata.version`);
-    a distribution that is not installed is listed as "not installed".
+
+def package_versions() -> pd.DataFrame:
+    """Every installed distribution and its version, sorted by name.
+
+    Versions come from the distributions' metadata (:func:`importlib.metadata.distributions`);
+    names are normalized as in the lock file ``constraints.txt`` (lower case, ``-`` for runs of
+    ``-_.``). A distribution found twice on ``sys.path`` is listed once, as the first found, which
+    is the one Python imports.
 
     Returns
     -------
-    DataFrame with columns ``package`` and ``version`` (both str), Python first.
+    DataFrame with columns ``package`` and ``version`` (both str).
     """
-    rows = [{"package": "python", "version": f"{platform.python_version()} ({platform.python_implementation()})"}]
-    for name in packages:
-        try:
-            version = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            version = "not installed"
-        rows.append({"package": str(name), "version": version})
-    return pd.DataFrame(rows, columns=["package", "version"])
+    found = {}
+    for distribution in metadata.distributions():
+        name = distribution.metadata["Name"]
+        if name:  # a metadata folder without a name (a broken install) names nothing importable
+            found.setdefault(_normalized(name), str(distribution.version))
+    return pd.DataFrame(sorted(found.items()), columns=["package", "version"])
+
+
+def _shown_library(path: str) -> str:
+    """A loaded library's file, relative to the environment (``sys.prefix``) when it lies in it."""
+    try:
+        return "sys.prefix/" + Path(path).resolve().relative_to(Path(sys.prefix).resolve()).as_posix()
+    except ValueError:
+        return path
+
+
+def platform_table() -> pd.DataFrame:
+    """The machine, the Python build and the compiled libraries the numbers are computed with.
+
+    Sections (rows in this order):
+
+    - ``python``: version, implementation, build (:func:`platform.python_build`), compiler.
+    - ``os``: :func:`platform.platform`, the C library (:func:`platform.libc_ver`), the machine,
+      the processors this process may run on.
+    - ``numba``: the target CPU of its compiled code (``NUMBA_CPU_NAME``, else llvmlite's host CPU)
+      and the features it compiles for (``NUMBA_CPU_FEATURES``, else the host's), llvmlite's host
+      CPU, the threading layer and the threads it launched.
+    - ``blas 1``, ``blas 2``, ..., ``openmp 1``, ...: each BLAS and OpenMP library loaded once
+      numpy, scipy.linalg and numba's threads are (:func:`threadpoolctl.threadpool_info`): the
+      library, its version, its threads now, its threading layer and CPU kernels (for OpenBLAS), its
+      file (relative to ``sys.prefix`` when it lies in the environment), sorted by kind and file.
+    - ``environment``: each of :data:`THREAD_AND_TARGET_VARIABLES`, ``unset`` when not set.
+
+    Thread counts are this process's: a job of the workflow may set its own.
+
+    Returns
+    -------
+    DataFrame with columns ``section``, ``name``, ``value`` (all str).
+    """
+    # Imported here because loading them is part of what is recorded: scipy.linalg loads the
+    # BLAS the fits call, numba's first thread query starts its threading layer (OpenMP or other).
+    import llvmlite
+    import llvmlite.binding
+    import numba
+    import numba.core.codegen
+    import scipy.linalg  # noqa: F401
+
+    threads = numba.get_num_threads()
+    cpu_name = numba.config.CPU_NAME
+    cpu_features = numba.config.CPU_FEATURES
+    build = platform.python_build()
+    usable = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else range(os.cpu_count() or 0)
+    libc = " ".join(part for part in platform.libc_ver() if part)
+    rows = [
+        ("python", "version", platform.python_version()),
+        ("python", "implementation", platform.python_implementation()),
+        ("python", "build", ", ".join(build)),
+        ("python", "compiler", platform.python_compiler()),
+        ("os", "platform", platform.platform()),
+        ("os", "libc", libc or "unknown"),
+        ("os", "machine", platform.machine()),
+        ("os", "processors available", str(len(usable))),
+        ("numba", "version", numba.__version__),
+        ("numba", "llvmlite version", llvmlite.__version__),
+        ("numba", "target CPU", cpu_name if cpu_name is not None else llvmlite.binding.get_host_cpu_name()),
+        ("numba", "target CPU from", "NUMBA_CPU_NAME" if cpu_name is not None else "host"),
+        ("numba", "target CPU features",
+         cpu_features if cpu_features is not None else numba.core.codegen.get_host_cpu_features()),
+        ("numba", "host CPU (llvmlite)", llvmlite.binding.get_host_cpu_name()),
+        ("numba", "threading layer", numba.threading_layer()),
+        ("numba", "threads launched", str(numba.config.NUMBA_NUM_THREADS)),
+        ("numba", "threads in use", str(threads)),
+    ]
+    libraries = sorted(threadpoolctl.threadpool_info(), key=lambda info: (info["user_api"], info["filepath"]))
+    count = {}
+    for info in libraries:
+        count[info["user_api"]] = count.get(info["user_api"], 0) + 1
+        section = f"{info['user_api']} {count[info['user_api']]}"
+        rows += [
+            (section, "library", str(info["internal_api"])),
+            (section, "version", str(info.get("version") or "unknown")),
+            (section, "threads", str(info["num_threads"])),
+        ]
+        rows += [(section, label, str(info[key])) for key, label in
+                 (("threading_layer", "threading layer"), ("architecture", "CPU kernels")) if info.get(key)]
+        rows.append((section, "file", _shown_library(info["filepath"])))
+    rows += [("environment", name, os.environ.get(name, "unset")) for name in THREAD_AND_TARGET_VARIABLES]
+    return pd.DataFrame(rows, columns=["section", "name", "value"])
 
 
 # --------------------------------------------------------------------------------------------

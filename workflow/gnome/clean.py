@@ -6,6 +6,8 @@ in this order (:func:`clean_session`):
 1. spikes -- samples that jump away from a marker's path and back -- are found
    by :func:`find_spikes` and removed, so they become gaps;
 2. short gaps are filled by interpolation (:func:`fill_gaps`);
+   optionally, each run of present samples is then low-pass filtered
+   (:mod:`gnome.lowpass`), never across a gap left missing;
 3. what cannot be filled decides which markers and utterances are kept, by the
    rule in :func:`select_complete`.
 
@@ -26,6 +28,9 @@ from itertools import pairwise
 import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
+from .lowpass import DEFAULT_ORDER as DEFAULT_LOWPASS_ORDER
+from .lowpass import check_cutoffs, lowpass_filter, lowpass_table, marker_cutoffs
+
 #: Interpolation methods of :func:`fill_gaps`.
 FILL_METHODS = ("cubic", "pchip")
 
@@ -45,6 +50,10 @@ DEFAULT_MAX_SPIKE_FRAMES = 3
 
 #: Default node budget of the exact selection (``method="auto"``).
 DEFAULT_NODE_BUDGET = 200_000
+
+#: Default fewest frames an utterance must have to be kept: a not-a-knot cubic spline (gap
+#: filling) needs 4 samples, and a shorter utterance holds too little movement to model.
+DEFAULT_MIN_UTTERANCE_FRAMES = 4
 
 #: A spike's bridge must lower the acceleration at least this many times.
 _BRIDGE_CONTRAST = 2.0
@@ -611,6 +620,7 @@ def select_complete(
     drop_markers=(),
     keep_utterances=(),
     drop_utterances=(),
+    min_utterance_frames=1,
     method="auto",
     node_budget=DEFAULT_NODE_BUDGET,
 ):
@@ -622,7 +632,8 @@ def select_complete(
     best choice is the marker set (holding ``keep_markers``, none of
     ``drop_markers``) that keeps the most data.  Utterances in
     ``keep_utterances`` are always kept: markers incomplete in one of them are
-    not candidates.  Utterances in ``drop_utterances`` are left out first.
+    not candidates.  Utterances in ``drop_utterances``, and those with fewer than
+    ``min_utterance_frames`` frames, are left out first.
 
     Methods:
 
@@ -668,6 +679,7 @@ def select_complete(
     drop_markers : markers that must not be kept
     keep_utterances : utterances that must be kept
     drop_utterances : utterances that must not be kept
+    min_utterance_frames : int, fewest frames an utterance must have to be kept
     method : ``"auto"``, ``"exact"`` or ``"greedy"``
     node_budget : int, nodes the ``"auto"`` search may visit
 
@@ -688,6 +700,12 @@ def select_complete(
         raise ValueError(f"frames must have shape ({len(utterances)},), one count per utterance, got {frames.shape}")
     if method not in SELECTION_METHODS:
         raise ValueError(f"method must be one of {', '.join(map(repr, SELECTION_METHODS))}, got {method!r}")
+    if (
+        isinstance(min_utterance_frames, bool)
+        or not isinstance(min_utterance_frames, (int, np.integer))
+        or min_utterance_frames < 1
+    ):
+        raise ValueError(f"min_utterance_frames must be a whole number of frames, 1 or more, got {min_utterance_frames!r}")
     if method == "auto" and (int(node_budget) != node_budget or node_budget < 1):
         raise ValueError(f"node_budget must be a whole number of nodes, 1 or more, got {node_budget!r}")
     unknown = [m for m in keep_markers if m not in markers]
@@ -702,10 +720,19 @@ def select_complete(
     both = [u for u in drop_utterances if u in keep_utterances]
     if both:
         raise ValueError(f"utterances {both} are both to keep (keep_utterances) and to drop (drop_utterances)")
+    short = frames < min_utterance_frames
+    too_short = [
+        f"{u} ({n} frame{'s' if n != 1 else ''})" for u, n, s in zip(utterances, frames, short) if s and u in keep_utterances
+    ]
+    if too_short:
+        raise ValueError(
+            f"utterances {', '.join(too_short)} must be kept (keep_utterances) but are shorter than the "
+            f"minimum of {min_utterance_frames} frames (min_utterance_frames)"
+        )
 
     forced = np.array([m in keep_markers for m in markers], dtype=bool)
     allowed = np.array([m not in drop_markers for m in markers], dtype=bool)
-    row_allowed = np.array([u not in drop_utterances for u in utterances], dtype=bool)
+    row_allowed = np.array([u not in drop_utterances for u in utterances], dtype=bool) & ~short
     dropped_markers = {m: "dropped by configuration (drop_markers)" for m in drop_markers}
     for index, name in enumerate(markers):
         blocked = [u for u, row in zip(utterances, complete) if u in keep_utterances and not row[index]]
@@ -762,9 +789,14 @@ def select_complete(
             f"{_data_for(search, frames, trial)} marker-frames complete instead of {data}",
         )
     dropped_utterances = {}
-    for u, keep, row, permitted in zip(utterances, rows, complete, row_allowed):
-        if not permitted:
+    for u, keep, row, permitted, n_frames in zip(utterances, rows, complete, row_allowed, frames):
+        if u in drop_utterances:
             dropped_utterances[u] = "dropped by configuration (drop_utterances)"
+        elif not permitted:
+            dropped_utterances[u] = (
+                f"{n_frames} frame{'s' if n_frames != 1 else ''}, shorter than the minimum of "
+                f"{min_utterance_frames} frames (min_utterance_frames)"
+            )
         elif not keep:
             gaps = [m for m, ok, kept in zip(markers, row, mask) if kept and not ok]
             dropped_utterances[u] = "unfilled gaps in " + ", ".join(gaps)
@@ -801,10 +833,20 @@ def intervals_from_segments(recording, tier, labels=None):
     utterance is named by its segment's label; a label that occurs more than
     once is numbered in time order (``aba_1``, ``aba_2``, ...).
     """
-    import pandas as pd
-
     segments = list(getattr(recording, "segments", None) or [])
     where = f"recording {recording.source!r}" if getattr(recording, "source", None) else "recording"
+    return segment_intervals(segments, tier, labels, where=where)
+
+
+def segment_intervals(segments, tier, labels=None, *, where="recording"):
+    """The intervals of one tier of a list of segments (as :func:`intervals_from_segments`).
+
+    segments : objects with ``label``, ``start_s``, ``end_s`` and ``tier`` (such as
+        gnome.io.Segment, from a recording or a TextGrid); where : how messages name
+        their source.
+    """
+    import pandas as pd
+
     tiers = sorted({str(segment.tier) for segment in segments})
     chosen = [segment for segment in segments if str(segment.tier) == tier]
     if not chosen:
@@ -934,6 +976,9 @@ class CleanSession:
         became gaps: those filled are counted in ``filled`` too)
     spike_thresholds : DataFrame (marker x max_speed_mm_s, max_acceleration_mm_s2),
         the thresholds used (NaN where spikes were not searched for)
+    lowpass : DataFrame (marker x cutoff_hz, order, segments_filtered,
+        segments_unfiltered, samples_unfiltered), the low-pass filtering
+        (:func:`gnome.lowpass.lowpass_table`; cutoff_hz NaN where not filtered)
     """
 
     coords: np.ndarray
@@ -946,6 +991,7 @@ class CleanSession:
     rate_hz: float
     spikes: object = None
     spike_thresholds: object = None
+    lowpass: object = None
 
 
 def clean_session(
@@ -957,6 +1003,7 @@ def clean_session(
     drop_markers=(),
     keep_utterances=(),
     drop_utterances=(),
+    min_utterance_frames=DEFAULT_MIN_UTTERANCE_FRAMES,
     fill_method="cubic",
     remove_spikes=True,
     max_speed=None,
@@ -965,6 +1012,8 @@ def clean_session(
     max_spike_frames=DEFAULT_MAX_SPIKE_FRAMES,
     selection_method="auto",
     node_budget=DEFAULT_NODE_BUDGET,
+    lowpass_hz=None,
+    lowpass_order=DEFAULT_LOWPASS_ORDER,
 ):
     """Remove spikes, fill short gaps in every utterance and keep the complete markers and utterances.
 
@@ -976,6 +1025,9 @@ def clean_session(
     reference_markers : the head reference markers, always kept (forced in like ``keep_markers``)
     keep_markers, drop_markers : markers forced in or out
     keep_utterances, drop_utterances : utterances forced in or out
+    min_utterance_frames : int, fewest frames an utterance must have to be kept (default
+        :data:`DEFAULT_MIN_UTTERANCE_FRAMES`); shorter ones are dropped, with the reason in the
+        selection
     fill_method : ``"cubic"`` (not-a-knot spline) or ``"pchip"``, see :func:`fill_gaps`
     remove_spikes : bool, whether to remove spikes (:func:`find_spikes`) before filling
     max_speed, max_acceleration : spike thresholds in mm/s and mm/s^2; None:
@@ -983,6 +1035,11 @@ def clean_session(
         utterances (:func:`spike_thresholds`)
     mad_factor, max_spike_frames : see :func:`find_spikes`
     selection_method, node_budget : see :func:`select_complete`
+    lowpass_hz : None (no filtering), a cutoff in Hz, or a mapping of marker ->
+        cutoff (``"default"`` for the rest; None leaves a marker unfiltered), as
+        config ``cleaning.lowpass_hz``; after gap filling, each run of present
+        samples is filtered by :func:`gnome.lowpass.lowpass_filter`
+    lowpass_order : order of the Butterworth filter (applied forwards and backwards)
     """
     import pandas as pd
 
@@ -1027,6 +1084,10 @@ def clean_session(
         raise ValueError(
             f"selection_method must be one of {', '.join(map(repr, SELECTION_METHODS))}, got {selection_method!r}"
         )
+    cutoffs = marker_cutoffs(lowpass_hz, markers)
+    nyquist_problems = check_cutoffs(cutoffs, markers, first.rate_hz, where=f" ({first.source or names[0]})")
+    if nyquist_problems:
+        raise ValueError("\n".join(nyquist_problems))
     raw = {name: _check_coords(recordings[name].coords, f"{recordings[name].source or name}: coords") for name in names}
     spike_counts = np.zeros((len(names), len(markers)), dtype=np.int64)
     speed_limits = np.full(len(markers), np.nan)
@@ -1056,14 +1117,24 @@ def clean_session(
     availability = np.zeros((len(names), len(markers)))
     filled_counts = np.zeros((len(names), len(markers)), dtype=np.int64)
     frames = np.zeros(len(names), dtype=np.int64)
+    lowpass_results = []
     for row, name in enumerate(names):
         coords, counts = fill_gaps(raw[name], max_gap=max_gap, method=fill_method)
         present = ~np.any(np.isnan(coords), axis=2)
+        if np.isfinite(cutoffs).any():
+            filtering = lowpass_filter(coords, first.rate_hz, cutoffs=cutoffs, order=lowpass_order, markers=markers)
+            coords = filtering.coords
+            lowpass_results.append(filtering)
         availability[row] = present.mean(axis=0)
         filled_counts[row] = counts
         frames[row] = coords.shape[0]
         filled_coords[name] = coords
     complete = availability >= 1.0
+    if isinstance(min_utterance_frames, (int, np.integer)) and (frames < min_utterance_frames).all():
+        raise ValueError(
+            f"every utterance is shorter than the minimum of {min_utterance_frames} frames "
+            f"(min_utterance_frames); the longest has {frames.max()} frames"
+        )
     selection = select_complete(
         complete,
         frames,
@@ -1073,6 +1144,7 @@ def clean_session(
         drop_markers=drop_markers,
         keep_utterances=keep_utterances,
         drop_utterances=drop_utterances,
+        min_utterance_frames=min_utterance_frames,
         method=selection_method,
         node_budget=node_budget,
     )
@@ -1095,5 +1167,15 @@ def clean_session(
         index=pd.Index(markers, name="marker"),
     )
     return CleanSession(
-        coords, selection.markers, utterance, frame, table, filled, selection, first.rate_hz, spikes, thresholds
+        coords,
+        selection.markers,
+        utterance,
+        frame,
+        table,
+        filled,
+        selection,
+        first.rate_hz,
+        spikes,
+        thresholds,
+        lowpass_table(markers, cutoffs, lowpass_order, lowpass_results),
     )

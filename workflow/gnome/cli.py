@@ -20,7 +20,7 @@ import yaml
 from . import __version__
 from .axes import check_axes
 from .clean import clean_session
-from .config import ConfigError, load_config, recording_paths
+from .config import ConfigError, cleaning_arguments, load_config, recording_paths
 from .files import load_frames, read_table, write_csv, write_text
 from .io import Recording, RecordingError, detect_format, write_c3d, write_trc
 from .model import Model
@@ -271,25 +271,13 @@ def _cleaning(args, config, reference_markers):
     """Keyword arguments of gnome.clean.clean_session: the config's cleaning section, then the flags."""
     arguments = {"max_gap": DEFAULT_MAX_GAP}
     if config is not None:
-        cleaning = config["cleaning"]
-        arguments = {
-            "max_gap": cleaning["max_gap_frames"],
-            "fill_method": cleaning["fill_method"],
-            "remove_spikes": cleaning["remove_spikes"],
-            "max_speed": cleaning["max_speed_mm_s"],
-            "max_acceleration": cleaning["max_acceleration_mm_s2"],
-            "selection_method": cleaning["selection"],
-            "keep_markers": list(cleaning["keep_markers"]),
-            "drop_markers": list(cleaning["drop_markers"]),
-            "keep_utterances": list(cleaning["keep_utterances"]),
-            "drop_utterances": list(cleaning["drop_utterances"]),
-        }
+        arguments = cleaning_arguments(config)
     if getattr(args, "max_gap", None) is not None:
         arguments["max_gap"] = args.max_gap
     if getattr(args, "drop_markers", None):
         arguments["drop_markers"] = list(dict.fromkeys([*arguments.get("drop_markers", []), *args.drop_markers]))
     # The head reference markers are kept even if that costs utterances, as in the workflow.
-    arguments["keep_markers"] = list(dict.fromkeys([*reference_markers, *arguments.get("keep_markers", [])]))
+    arguments["reference_markers"] = list(reference_markers)
     return arguments
 
 

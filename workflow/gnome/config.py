@@ -17,6 +17,7 @@ import copy
 import difflib
 import glob
 import re
+from collections import Counter
 from collections.abc import Mapping
 from functools import lru_cache
 from pathlib import Path
@@ -45,6 +46,10 @@ DERIVED = (
 )
 RIGID_METHODS = ("kabsch", "weighted", "umeyama")
 NAME_ADVICE = "names must be quoted, e.g. '0021'"
+#: Sequences no config string or recording file name may hold: Snakemake's report pastes rule
+#: parameters and input files as JSON into ``<script>`` elements without escaping them, and
+#: ``</`` (as in ``</script>``) ends such an element, ``<!--`` hides its end from the parser.
+SCRIPT_BREAKERS = ("</", "<!--")
 
 
 class ConfigError(ValueError):
@@ -192,11 +197,40 @@ def _name_keys(instance, schema, path, problems):
             _name_keys(item, schema["items"], [*path, index], problems)
 
 
+def script_breaker(text):
+    """The first of :data:`SCRIPT_BREAKERS` that ``text`` holds, or None."""
+    text = str(text)
+    found = [(text.find(sequence), sequence) for sequence in SCRIPT_BREAKERS if sequence in text]
+    return min(found)[1] if found else None
+
+
+def _breaker_problem(where, what, sequence):
+    return (
+        f"{where}: {what} holds {sequence!r}, which would break out of the <script> element that "
+        "Snakemake's report embeds rule parameters in, unescaped; use a name without '</' or '<!--'"
+    )
+
+
+def _script_breakers(instance, path, problems):
+    """Every string of a config (keys too) that holds one of :data:`SCRIPT_BREAKERS`."""
+    if isinstance(instance, Mapping):
+        for key, value in instance.items():
+            if isinstance(key, str) and (sequence := script_breaker(key)):
+                problems.append(_breaker_problem(_where(path), f"the key {key!r}", sequence))
+            _script_breakers(value, [*path, key], problems)
+    elif isinstance(instance, list):
+        for index, item in enumerate(instance):
+            _script_breakers(item, [*path, index], problems)
+    elif isinstance(instance, str) and (sequence := script_breaker(instance)):
+        problems.append(_breaker_problem(_where(path), repr(instance), sequence))
+
+
 def _schema_problems(raw, schema):
     from jsonschema import Draft202012Validator
 
     problems = []
     _name_keys(raw, schema, [], problems)
+    _script_breakers(raw, [], problems)
     errors = sorted(
         Draft202012Validator(schema).iter_errors(raw),
         key=lambda e: ([str(p) for p in e.absolute_path], str(e.validator)),
@@ -414,10 +448,25 @@ def _cross_check(config, raw):
         value = config[section][name]
         if value > n_components:
             problems.append(f"config {key}: {value} exceeds n_components ({n_components})")
+    problems += _figure_problems(config)
     problems += _corpus_problems(config)
     problems += _alignment_problems(config, raw)
     problems += _cleaning_problems(config)
     problems += _sweep_problems(config)
+    return problems
+
+
+def _figure_problems(config):
+    mesh = config["figures"]["mesh_triangles"]
+    problems = []
+    if isinstance(mesh, list):
+        for index, triangle in enumerate(mesh):
+            repeated = [m for m, n in Counter(triangle).items() if n > 1]
+            if repeated:
+                problems.append(
+                    f"config figures.mesh_triangles[{index}]: names the marker {repeated[0]!r} twice; "
+                    "a triangle joins three different markers"
+                )
     return problems
 
 
@@ -432,7 +481,9 @@ def _corpus_problems(config):
     if not corpus["simulate"] and not corpus["recordings"]:
         problems.append("config corpus.recordings: names no files, and corpus.simulate is false")
     segments = corpus["segments"]
-    if segments is not None:
+    if segments is not None and "textgrid" in segments:
+        problems += _textgrid_problems(corpus)
+    elif segments is not None:
         if "tier" in segments and "intervals" in segments:
             problems.append(
                 "config corpus.segments: names both tier and intervals; cut by one, the file's own segments "
@@ -445,6 +496,71 @@ def _corpus_problems(config):
             )
         elif "labels" in segments and "intervals" in segments:
             problems.append("config corpus.segments.labels: used only with tier, not with intervals")
+    return problems
+
+
+def _textgrid_problems(corpus):
+    from .textgrid import pattern_problems
+
+    segments = corpus["segments"]
+    problems = pattern_problems(segments["textgrid"])
+    if "intervals" in segments:
+        problems.append(
+            "config corpus.segments: names both textgrid and intervals; cut by one, TextGrids (textgrid) "
+            "or a CSV of intervals (intervals)"
+        )
+    if "tier" not in segments:
+        problems.append(
+            "config corpus.segments.textgrid: needs corpus.segments.tier, the TextGrid tier whose labelled "
+            "intervals become the utterances"
+        )
+    if corpus["simulate"]:
+        problems.append(
+            "config corpus.segments.textgrid: the simulated recordings have no TextGrids; set "
+            "corpus.simulate: false to read recordings that have them, or remove corpus.segments"
+        )
+    return problems
+
+
+def textgrid_files(config, paths):
+    """The TextGrid of each recording file when corpus.segments.textgrid names them, else an empty list."""
+    from .textgrid import textgrid_path
+
+    segments = config["corpus"]["segments"] or {}
+    if not segments.get("textgrid"):
+        return []
+    return [textgrid_path(segments["textgrid"], path) for path in paths]
+
+
+def _textgrid_file_problems(config, paths, base_dir):
+    """Every recording's TextGrid exists and has the tier (the first few missing are named)."""
+    from .textgrid import TextGridError, tier_names
+
+    segments = config["corpus"]["segments"]
+    pattern, tier = segments["textgrid"], segments.get("tier")
+    missing, problems = [], []
+    for path, textgrid in zip(paths, textgrid_files(config, paths)):
+        if not (Path(base_dir) / textgrid).is_file():
+            missing.append(f"{textgrid!r} (for {path})")
+            continue
+        if tier is None:
+            continue
+        try:
+            names = tier_names(Path(base_dir) / textgrid)
+        except TextGridError as error:
+            problems.append(f"config corpus.segments.textgrid: {error}")
+            continue
+        if tier not in names:
+            problems.append(
+                f"config corpus.segments.tier: TextGrid {textgrid!r} has no tier {tier!r}; its tiers are: "
+                f"{', '.join(repr(name) for name in names) or 'none'}"
+            )
+    if missing:
+        problems.insert(
+            0,
+            f"config corpus.segments.textgrid: pattern {pattern!r} names TextGrids that do not exist "
+            f"(in {Path(base_dir).resolve()}): {_files_text(missing)}",
+        )
     return problems
 
 
@@ -597,7 +713,11 @@ def _file_problems(config, base_dir):
     corpus = config["corpus"]
     problems = []
     if not corpus["simulate"] and corpus["recordings"]:
-        problems += _recording_paths(config, base_dir)[1]
+        paths, path_problems = _recording_paths(config, base_dir)
+        problems += path_problems
+        segments = corpus["segments"] or {}
+        if segments.get("textgrid") and not _textgrid_problems(corpus):
+            problems += _textgrid_file_problems(config, paths, base_dir)
     named = []
     if corpus["segments"] and "intervals" in corpus["segments"]:
         named.append(("corpus.segments.intervals", corpus["segments"]["intervals"]))
@@ -668,6 +788,11 @@ def named_markers(config):
     named += [(key, list(group["markers"]), "guide") for key, group in _marker_groups(config)]
     named.append(("cleaning.keep_markers", list(cleaning["keep_markers"]), "keep"))
     named.append(("cleaning.drop_markers", list(cleaning["drop_markers"]), "drop"))
+    lowpass = cleaning.get("lowpass_hz")
+    if isinstance(lowpass, Mapping):
+        from .lowpass import DEFAULT_KEY
+
+        named.append(("cleaning.lowpass_hz", [str(m) for m in lowpass if m != DEFAULT_KEY], "filter"))
     mesh = config["figures"]["mesh_triangles"]
     if isinstance(mesh, list):
         for k, triangle in enumerate(mesh):
@@ -779,15 +904,50 @@ def check_utterances(config, frames_by_utterance):
 
 
 def check_recordings(config, table):
-    """Every problem of a config against the recordings, from the table of :func:`recordings_table`."""
+    """Every problem of a config against the recordings, from the table of :func:`recordings_table`.
+
+    A recording file whose path holds one of :data:`SCRIPT_BREAKERS` is a problem too: the
+    files are rule inputs, which Snakemake's report embeds unescaped in a ``<script>`` element.
+    """
+    breakers = []
+    for file in dict.fromkeys(str(file) for file in table["file"]):
+        if sequence := script_breaker(file):
+            breakers.append(
+                f"recording file {file!r}: its path holds {sequence!r}, which would break out of the <script> "
+                "element that Snakemake's report lists rule inputs in, unescaped; rename the file or folder"
+            )
     markers_by_recording = {}
     for file, markers in zip(table["file"], table["markers"]):
         markers_by_recording.setdefault(str(file), str(markers).split())
     dims = sorted(set(int(d) for d in table["n_dims"]))
     frames = {str(u): None if n is None or n != n else int(n) for u, n in zip(table["utterance"], table["n_frames"])}
-    return check_markers(config, markers_by_recording, n_dims=dims[0] if len(dims) == 1 else None) + check_utterances(
-        config, frames
+    return (
+        breakers
+        + check_markers(config, markers_by_recording, n_dims=dims[0] if len(dims) == 1 else None)
+        + check_utterances(config, frames)
+        + _lowpass_problems(config, table)
     )
+
+
+def _lowpass_problems(config, table):
+    """Cutoffs of cleaning.lowpass_hz at or above the Nyquist frequency of the recordings."""
+    from .lowpass import check_cutoffs, marker_cutoffs
+
+    lowpass = config["cleaning"].get("lowpass_hz")
+    if lowpass is None:
+        return []
+    problems = []
+    for file, rate_hz, markers in zip(table["file"], table["rate_hz"], table["markers"]):
+        markers = str(markers).split()
+        try:
+            cutoffs = marker_cutoffs(lowpass, markers)
+        except ValueError:
+            continue  # a marker the recordings lack: check_markers names it
+        problems += check_cutoffs(cutoffs, markers, float(rate_hz), key="config cleaning.lowpass_hz", where=f" ({file})")
+        if problems:
+            # One rate is enough to show: the session has one frame rate.
+            break
+    return problems
 
 
 def format_notes(notes):
@@ -795,3 +955,28 @@ def format_notes(notes):
     if not notes:
         return ""
     return "Derived from the config (keys it leaves out):\n" + "".join(f"  {note}\n" for note in notes)
+
+
+def cleaning_arguments(config):
+    """Keyword arguments of :func:`gnome.clean.clean_session` from a complete config.
+
+    One mapping for the workflow's cleaning rule and the ``gnome`` command's ``--config``, so
+    that both clean a session alike.
+    """
+    cleaning = config["cleaning"]
+    return {
+        "max_gap": cleaning["max_gap_frames"],
+        "min_utterance_frames": cleaning["min_utterance_frames"],
+        "fill_method": cleaning["fill_method"],
+        "remove_spikes": cleaning["remove_spikes"],
+        "max_speed": cleaning["max_speed_mm_s"],
+        "max_acceleration": cleaning["max_acceleration_mm_s2"],
+        "selection_method": cleaning["selection"],
+        "lowpass_hz": cleaning["lowpass_hz"],
+        "lowpass_order": cleaning["lowpass_order"],
+        "reference_markers": list(config["alignment"]["reference_markers"]),
+        "keep_markers": list(cleaning["keep_markers"]),
+        "drop_markers": list(cleaning["drop_markers"]),
+        "keep_utterances": list(cleaning["keep_utterances"]),
+        "drop_utterances": list(cleaning["drop_utterances"]),
+    }

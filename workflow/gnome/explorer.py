@@ -66,7 +66,10 @@ def _json_for_script(value) -> str:
     """``value`` as compact JSON that can sit inside a ``<script>`` element unchanged.
 
     ``<``, ``>`` and ``&`` only occur inside JSON strings, where their ``\\u`` escapes mean the
-    same, so ``JSON.parse`` (and :func:`json.loads`) give back exactly ``value``.
+    same, so ``JSON.parse`` (and :func:`json.loads`) give back exactly ``value``; no ``</script>``
+    or ``<!--`` can appear. Every character beyond ASCII is a ``\\u`` escape too (U+2028 and
+    U+2029 among them, line breaks to older JavaScript). The page's code puts the names it reads
+    from them into the page only through ``textContent``.
     """
     text = json.dumps(value, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import csv
 import os
+import re
+import socket
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -18,16 +20,109 @@ def _umask():
     return mask
 
 
+# A temporary file of atomic_path is named ".<name>~<host>~<pid>~<8 random>.tmp<suffix>", so
+# that a leftover of a killed process can be told from the file of a live one.
+_TEMPORARY = re.compile(
+    r"^\.(?P<name>.+)~(?P<host>[A-Za-z0-9-]+)~(?P<pid>[0-9]+)~[A-Za-z0-9_]{8}\.tmp(?P<suffix>\.[^.~]*)?$"
+)
+
+
+def _host():
+    """This machine's name as it goes in a temporary name: letters, digits and hyphens."""
+    name = socket.gethostname().split(".")[0]
+    return re.sub(r"[^A-Za-z0-9-]", "-", name)[:63] or "host"
+
+
+def _alive(pid):
+    """Whether a process ``pid`` exists on this machine (True when that cannot be told)."""
+    if os.name == "nt":
+        # os.kill on Windows ends the process instead of probing it.
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        # PermissionError: it exists, owned by someone else.
+        return True
+    return True
+
+
+def temporary_owner(path):
+    """The ``(host, pid)`` that wrote the temporary file ``path`` of :func:`atomic_path`, or
+    None when ``path`` is not named as one."""
+    match = _TEMPORARY.match(Path(path).name)
+    if match is None:
+        return None
+    return match["host"], int(match["pid"])
+
+
+def _leftover(path, host):
+    owner = temporary_owner(path)
+    return owner is not None and owner[0] == host and owner[1] != os.getpid() and not _alive(owner[1])
+
+
+def remove_leftovers(folder, *, target=None):
+    """Remove the temporary files of :func:`atomic_path` that a killed process left in ``folder``.
+
+    A temporary file is removed only if it was made on this machine by a process that no longer
+    exists (its host and process id are in its name), so the file of a job that is still
+    writing, here or on another machine, stays. Files of other machines stay too: only a run on
+    the machine that wrote them can tell whether their process is gone.
+
+    Parameters
+    ----------
+    folder : str or path
+        Searched with its subfolders; a folder that does not exist has no leftovers.
+    target : str or path, optional
+        Only the leftovers of this one file (searched in its own folder, not below it).
+
+    Returns
+    -------
+    removed : list of Path
+        In sorted order.
+    """
+    host = _host()
+    if target is not None:
+        target = Path(target)
+        try:
+            names = os.listdir(target.parent)
+        except FileNotFoundError:
+            return []
+        matches = [(name, _TEMPORARY.match(name)) for name in names if name.startswith(f".{target.name}~")]
+        candidates = [target.parent / name for name, match in matches if match and match["name"] == target.name]
+    else:
+        candidates = [
+            Path(root) / name for root, _, files in os.walk(folder) for name in files if _TEMPORARY.match(name)
+        ]
+    removed = []
+    for path in sorted(candidates):
+        if _leftover(path, host):
+            try:
+                path.unlink()
+            except FileNotFoundError:
+                continue
+            removed.append(path)
+    return removed
+
+
 @contextmanager
 def atomic_path(path):
     """Yield a temporary path beside ``path``; it replaces ``path`` only if the block succeeds.
 
     The temporary name keeps the suffix of ``path`` (ezc3d, for one, insists on
     ``.c3d``), and the finished file gets the ordinary permissions of a new file.
+    The temporary is removed if the block fails; a process killed outright (SIGKILL,
+    power loss) cannot remove it, so its name carries the machine and process id
+    (:func:`remove_leftovers`), and the leftovers of ``path`` itself are removed here,
+    before it is written again.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    remove_leftovers(path.parent, target=path)
+    handle, temporary = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}~{_host()}~{os.getpid()}~", suffix=f".tmp{path.suffix}"
+    )
     os.close(handle)
     try:
         yield Path(temporary)

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import threading
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -46,6 +45,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 from scipy.spatial import Delaunay, QhullError
+
+from .files import atomic_path
 
 __all__ = [
     "AXIS_LABELS_2D",
@@ -120,9 +121,6 @@ _DROPPED_COLOR = "#C0392B"
 #: Tolerance above 1 accepted for a fraction before it is taken for a percent value.
 _FRACTION_TOLERANCE = 1e-6
 
-_temp_counter = itertools.count()
-_temp_lock = threading.Lock()
-
 
 # --------------------------------------------------------------------------------------------
 # Models: order, labels, colours
@@ -166,26 +164,14 @@ def _model_label(model: str) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def _temporary_path(path: Path) -> Path:
-    with _temp_lock:
-        number = next(_temp_counter)
-    return path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.{number}.tmp")
-
-
 def _write_atomically(figure: Figure, path: Path, **savefig_kwargs) -> None:
-    """Render ``figure`` to a temporary file next to ``path``, then rename it onto ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = _temporary_path(path)
-    try:
-        # "xb": a new file with the usual permissions (umask), never someone else's.
-        with open(temporary, "xb") as stream:
+    """Render ``figure`` to a temporary file next to ``path``, then rename it onto ``path``
+    (:func:`gnome.files.atomic_path`, whose leftovers after a kill are removed on the rerun)."""
+    with atomic_path(path) as temporary:
+        with open(temporary, "wb") as stream:
             figure.savefig(stream, **savefig_kwargs)
             stream.flush()
             os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
 
 
 def save_figure(figure: Figure, png_path: str | os.PathLike, svg_path: str | os.PathLike) -> None:

@@ -257,10 +257,12 @@ def read_session(paths, *, format=None, options=None, segments=None, axes=None):
     format, options : passed to :func:`gnome.io.read_recording` (``options`` are
         the reader's keyword options, such as a channel mapping or a table layout).
     segments : None, or a dict cutting every recording into utterances: either
-        ``{"tier": "word", "labels": [...] or None}`` (the file's own segments) or
-        ``{"intervals": "table.csv"}`` (columns recording, utterance, start_s,
-        end_s; recording is the file stem).  Cut utterances are named
-        ``{stem}-{segment}``.
+        ``{"tier": "word", "labels": [...] or None}`` (the file's own segments),
+        ``{"textgrid": "textgrids/{stem}.TextGrid", "tier": "word", "labels": ...}``
+        (the labelled intervals of a tier of a Praat TextGrid per recording, see
+        :mod:`gnome.textgrid`) or ``{"intervals": "table.csv"}`` (columns
+        recording, utterance, start_s, end_s; recording is the file stem).  Cut
+        utterances are named ``{stem}-{segment}``.
     axes : None, or the axes mapping of the recordings (config ``corpus.axes``, see
         :mod:`gnome.axes`): which recording axis, with its sign, points to the
         speaker's left, forward and up.  None takes the default of the files'
@@ -271,9 +273,10 @@ def read_session(paths, *, format=None, options=None, segments=None, axes=None):
     Returns a dict of utterance name -> Recording, in file order.
     """
     from .axes import orient, session_axes
-    from .clean import intervals_from_segments, segment_recording
+    from .clean import intervals_from_segments, segment_intervals, segment_recording
     from .files import read_table
     from .io import read_recording
+    from .textgrid import textgrid_path, textgrid_segments
 
     options = dict(options or {})
     table = None
@@ -301,6 +304,15 @@ def read_session(paths, *, format=None, options=None, segments=None, axes=None):
         else:
             if table is not None:
                 intervals = table[table["recording"] == stem][["utterance", "start_s", "end_s"]]
+            elif segments.get("textgrid"):
+                textgrid = textgrid_path(segments["textgrid"], path)
+                found = textgrid_segments(
+                    textgrid,
+                    segments["tier"],
+                    duration_s=recording.coords.shape[0] / recording.rate_hz,
+                    recording=path,
+                )
+                intervals = segment_intervals(found, segments["tier"], segments.get("labels"), where=textgrid)
             else:
                 intervals = intervals_from_segments(recording, segments["tier"], segments.get("labels"))
             if len(intervals) == 0:

@@ -9,7 +9,7 @@ localrules:
 rule align_heads:
     input:
         frames="results/clean/frames.npz",
-        library=library("align", "files", "study"),
+        library=library("../scripts/align_heads.py"),
     output:
         frames="results/aligned/frames.npz",
         residual="results/aligned/residual.csv",
@@ -23,8 +23,6 @@ rule align_heads:
         "results/logs/align_heads.log",
     benchmark:
         "results/benchmarks/align_heads.tsv"
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -38,7 +36,7 @@ rule align_heads:
 rule plot_alignment_residual:
     input:
         residual="results/aligned/residual.csv",
-        library=library("plots", "files"),
+        library=library("../scripts/plot_alignment_residual.py"),
     output:
         png=report(
             figure("alignment_residual")["png"],
@@ -48,8 +46,6 @@ rule plot_alignment_residual:
         svg=figure("alignment_residual")["svg"],
     log:
         "results/logs/plot_alignment_residual.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -63,7 +59,7 @@ rule plot_alignment_residual:
 rule plot_marker_layout:
     input:
         frames="results/aligned/frames.npz",
-        library=library("plots", "files"),
+        library=library("../scripts/plot_marker_layout.py"),
     output:
         png=report(
             figure("fig1_marker_layout")["png"],
@@ -73,8 +69,6 @@ rule plot_marker_layout:
         svg=figure("fig1_marker_layout")["svg"],
     log:
         "results/logs/plot_marker_layout.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

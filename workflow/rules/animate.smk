@@ -10,9 +10,7 @@ rule animate_component:
     input:
         unpack(mesh_input),
         model="results/models/{model}.json",
-        library=library(
-            "animate", "plots", "io", "files", "formats/trc", "formats/_common"
-        ),
+        library=library("../scripts/animate_component.py"),
     output:
         gif="results/animations/{model}/{component}.gif",
         c3d="results/animations/{model}/{component}.c3d",
@@ -21,8 +19,6 @@ rule animate_component:
         "results/logs/animate_component/{model}/{component}.log",
     wildcard_constraints:
         component="[0-9]+(-[a-z0-9]+)*",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

@@ -26,15 +26,14 @@ if os.path.isfile(os.path.join(JUPYTER_SCRIPTS, "jupyter-nbconvert")):
 rule audit_study:
     input:
         unpack(audit_inputs),
-        library=library("audit", "files"),
+        library=library("../notebooks/audit.py.ipynb"),
     output:
         inputs="results/audit/inputs.csv",
         versions="results/audit/versions.csv",
+        platform="results/audit/platform.csv",
     log:
         # Snakemake saves the executed notebook here; render_audit makes the audit of it.
         notebook="results/logs/audit_study/audit.ipynb",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -49,7 +48,7 @@ rule audit_study:
 rule render_audit:
     input:
         executed="results/logs/audit_study/audit.ipynb",
-        library=library("audit", "files"),
+        library=library("../scripts/render_audit.py"),
     output:
         notebook="results/audit/audit.ipynb",
         html=report(
@@ -59,8 +58,6 @@ rule render_audit:
         ),
     log:
         "results/logs/render_audit.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

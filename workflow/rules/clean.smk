@@ -9,7 +9,7 @@ rule clean_recordings:
     input:
         unpack(intervals_input),
         recordings=recording_files(),
-        library=library("io", "axes", "clean", "files", "study"),
+        library=library("../scripts/clean_recordings.py"),
     output:
         frames="results/clean/frames.npz",
         availability=report(
@@ -19,6 +19,7 @@ rule clean_recordings:
         ),
         filled="results/clean/filled.csv",
         spikes="results/clean/spikes.csv",
+        lowpass="results/clean/lowpass.csv",
         selection=report(
             "results/clean/selection.csv",
             caption="../report/selection.rst",
@@ -28,8 +29,6 @@ rule clean_recordings:
         "results/logs/clean_recordings.log",
     benchmark:
         "results/benchmarks/clean_recordings.tsv"
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -46,7 +45,7 @@ rule plot_availability:
     input:
         availability="results/clean/availability.csv",
         selection="results/clean/selection.csv",
-        library=library("plots", "files"),
+        library=library("../scripts/plot_availability.py"),
     output:
         png=report(
             figure("availability")["png"],
@@ -56,8 +55,6 @@ rule plot_availability:
         svg=figure("availability")["svg"],
     log:
         "results/logs/plot_availability.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

@@ -2,16 +2,30 @@
 # each rule depends on (Snakemake reruns a rule when its script changes, not
 # when a module it imports does).
 import json
+import os
 from pathlib import Path
 
 import pandas as pd
 from snakemake.exceptions import WorkflowError
 
+from gnome._imports import ImportWalkError, input_path, reached_files
 from gnome.animate import component_slug
-from gnome.config import check_recordings, recording_paths, recordings_table
+from gnome.config import (
+    check_recordings,
+    cleaning_arguments,
+    recording_paths,
+    recordings_table,
+    textgrid_files,
+)
 from gnome.files import read_table
 from gnome.study import read_session
 from gnome.synth import MARKERS, utterance_ids
+
+
+# OpenBLAS picks its kernels per CPU, and they round differently: every job uses the same
+# ones, which any x86-64 CPU runs, so results have the same bytes on any such machine
+# (docs/reproducibility.md).
+os.environ["OPENBLAS_CORETYPE"] = "Nehalem"
 
 
 wildcard_constraints:
@@ -25,12 +39,28 @@ MODELS = list(config["models"])
 GUIDED_MODELS = [m for m in MODELS if config["models"][m]["guide_set"] is not None]
 
 
-def library(*modules):
-    """Paths of the library modules a rule imports, to make them its inputs."""
-    return [
-        str(LIBRARY / f"{name}.py")
-        for name in ("__init__", "model", "_engine", "_kernels", *modules)
-    ]
+def library(source):
+    """The library files a rule's script or notebook reaches through its imports, as inputs.
+
+    `source` is the path in the `script:` or `notebook:` directive beside it (relative
+    to workflow/rules/). The modules are found by a static walk of the imports when the
+    workflow is parsed (gnome._imports), so no list is kept by hand; the paths are
+    relative to the working directory when the code lies inside it (docs/caching.md)."""
+    script = Path(workflow.basedir) / "workflow" / "rules" / source
+    if not script.is_file():
+        raise WorkflowError(
+            f"library({source!r}): there is no file {script}; give the path of the "
+            "script: or notebook: directive, relative to workflow/rules/"
+        )
+    try:
+        files = reached_files(
+            script,
+            LIBRARY,
+            data_folders=[Path(workflow.basedir) / "workflow" / "schemas"],
+        )
+    except ImportWalkError as error:
+        raise WorkflowError(str(error)) from None
+    return [input_path(path, Path.cwd()) for path in files]
 
 
 def simulated_utterances():
@@ -107,6 +137,8 @@ def final_outputs():
     outputs += animation_files()
     outputs += audit_files()
     outputs += expand("results/explorer/{model}.html", model=MODELS)
+    outputs.append("results/aligned/frames.mat")
+    outputs += expand("results/scores/{model}.csv", model=MODELS)
     return outputs
 
 
@@ -127,8 +159,11 @@ def truth_input(wildcards):
 
 
 def intervals_input(wildcards):
-    """The CSV of intervals that cuts the recordings into utterances, when config names one."""
+    """The CSV of intervals, or the TextGrids, that cut the recordings into utterances, when
+    config names them."""
     segments = config["corpus"]["segments"] or {}
+    if segments.get("textgrid"):
+        return {"textgrids": textgrid_files(config, recording_files())}
     return {"intervals": segments["intervals"]} if segments.get("intervals") else {}
 
 
@@ -181,8 +216,10 @@ def session_table():
     simulated speaker before it is simulated, its markers and utterance names)."""
     table, reading = Path(SESSION_TABLE), Path(SESSION_READING)
     inputs = [Path(path) for path in recording_files()]
-    if intervals_input(None):
-        inputs.append(Path(intervals_input(None)["intervals"]))
+    for named in intervals_input(None).values():
+        inputs += [
+            Path(path) for path in ([named] if isinstance(named, str) else named)
+        ]
     if (
         table.is_file()
         and reading.is_file()
@@ -229,20 +266,7 @@ def check_session_at_start():
 
 def cleaning_options():
     """Keyword arguments of gnome.clean.clean_session from config."""
-    cleaning = config["cleaning"]
-    return {
-        "max_gap": cleaning["max_gap_frames"],
-        "fill_method": cleaning["fill_method"],
-        "remove_spikes": cleaning["remove_spikes"],
-        "max_speed": cleaning["max_speed_mm_s"],
-        "max_acceleration": cleaning["max_acceleration_mm_s2"],
-        "selection_method": cleaning["selection"],
-        "reference_markers": config["alignment"]["reference_markers"],
-        "keep_markers": cleaning["keep_markers"],
-        "drop_markers": cleaning["drop_markers"],
-        "keep_utterances": cleaning["keep_utterances"],
-        "drop_utterances": cleaning["drop_utterances"],
-    }
+    return cleaning_arguments(config)
 
 
 # ------------------------------------------------------------------ sweeps
@@ -379,6 +403,7 @@ def audit_inputs(wildcards):
         "availability": "results/clean/availability.csv",
         "filled": "results/clean/filled.csv",
         "spikes": "results/clean/spikes.csv",
+        "lowpass": "results/clean/lowpass.csv",
         "residual": "results/aligned/residual.csv",
         "flagged": "results/aligned/flagged.csv",
         "frames": "results/aligned/frames.npz",

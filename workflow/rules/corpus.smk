@@ -3,7 +3,7 @@
 
 rule simulate_corpus:
     input:
-        library=library("io", "synth", "files"),
+        library=library("../scripts/simulate_corpus.py"),
     output:
         recordings=expand(
             "results/corpus/recordings/{utterance}.c3d",
@@ -14,8 +14,6 @@ rule simulate_corpus:
         "results/logs/simulate_corpus.log",
     benchmark:
         "results/benchmarks/simulate_corpus.tsv"
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

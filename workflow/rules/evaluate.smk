@@ -18,7 +18,7 @@ rule evaluate_models:
     input:
         frames="results/aligned/frames.npz",
         models=model_files(),
-        library=library("evaluate", "files"),
+        library=library("../scripts/evaluate_models.py"),
     output:
         metrics=report(
             "results/evaluation/metrics.csv",
@@ -29,8 +29,6 @@ rule evaluate_models:
         "results/logs/evaluate_models.log",
     benchmark:
         "results/benchmarks/evaluate_models.tsv"
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -44,7 +42,7 @@ rule evaluate_models:
 rule estimate_noise_floor:
     input:
         frames="results/aligned/frames.npz",
-        library=library("study", "measures", "files"),
+        library=library("../scripts/estimate_noise_floor.py"),
     output:
         noise=report(
             "results/evaluation/noise_floor.csv",
@@ -53,8 +51,6 @@ rule estimate_noise_floor:
         ),
     log:
         "results/logs/estimate_noise_floor.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -67,7 +63,7 @@ rule validate_models:
     input:
         frames="results/aligned/frames.npz",
         selection="results/clean/selection.csv",
-        library=library("study", "evaluate", "validation", "selection", "files"),
+        library=library("../scripts/validate_models.py"),
     output:
         heldout=report(
             "results/evaluation/heldout.csv",
@@ -79,8 +75,6 @@ rule validate_models:
         "results/logs/validate_models.log",
     benchmark:
         "results/benchmarks/validate_models.tsv"
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -102,7 +96,7 @@ rule check_claims:
         metrics="results/evaluation/metrics.csv",
         heldout="results/evaluation/heldout.csv",
         bootstrap="results/evaluation/bootstrap.csv",
-        library=library("evaluate", "study", "files"),
+        library=library("../scripts/check_claims.py"),
     output:
         claims=report(
             "results/evaluation/claims.csv",
@@ -111,8 +105,6 @@ rule check_claims:
         ),
     log:
         "results/logs/check_claims.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=500,
@@ -130,7 +122,7 @@ rule compare_ground_truth:
         unpack(truth_input),
         frames="results/aligned/frames.npz",
         models=model_files(),
-        library=library("evaluate", "files"),
+        library=library("../scripts/compare_ground_truth.py"),
     output:
         ground_truth=report(
             "results/evaluation/ground_truth.csv",
@@ -139,8 +131,6 @@ rule compare_ground_truth:
         ),
     log:
         "results/logs/compare_ground_truth.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

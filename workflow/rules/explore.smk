@@ -11,8 +11,7 @@ rule build_explorer:
         unpack(mesh_input),
         model="results/models/{model}.json",
         frames="results/aligned/frames.npz",
-        template=str(LIBRARY / "explorer_template.html"),
-        library=library("explorer", "animate", "plots", "files"),
+        library=library("../scripts/build_explorer.py"),
     output:
         page=report(
             "results/explorer/{model}.html",
@@ -22,8 +21,6 @@ rule build_explorer:
         ),
     log:
         "results/logs/build_explorer/{model}.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

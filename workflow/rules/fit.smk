@@ -5,15 +5,13 @@ rule fit_model:
     input:
         frames="results/aligned/frames.npz",
         selection="results/clean/selection.csv",
-        library=library("study", "selection", "files"),
+        library=library("../scripts/fit_model.py"),
     output:
         model="results/models/{model}.json",
     log:
         "results/logs/fit_model/{model}.log",
     benchmark:
         "results/benchmarks/fit_model/{model}.tsv"
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

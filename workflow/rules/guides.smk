@@ -6,7 +6,7 @@ rule order_guides:
     input:
         frames="results/aligned/frames.npz",
         selection="results/clean/selection.csv",
-        library=library("guides", "study", "selection", "files"),
+        library=library("../scripts/order_guides.py"),
     output:
         order=report(
             "results/guides/order.csv",
@@ -17,8 +17,6 @@ rule order_guides:
         guide_set="results/guides/ordered.yaml",
     log:
         "results/logs/order_guides.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -34,7 +32,7 @@ rule order_guides:
 rule suggest_guides:
     input:
         frames="results/aligned/frames.npz",
-        library=library("guides", "files"),
+        library=library("../scripts/suggest_guides.py"),
     output:
         table=report(
             "results/guides/suggested.csv",
@@ -44,8 +42,6 @@ rule suggest_guides:
         guide_set="results/guides/suggested.yaml",
     log:
         "results/logs/suggest_guides.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

@@ -17,7 +17,7 @@ rule plot_extremes:
     input:
         unpack(mesh_input),
         model="results/models/{model}.json",
-        library=library("study", "animate", "plots", "files"),
+        library=library("../scripts/plot_extremes.py"),
     output:
         png=report(
             "results/figures/fig3_extremes/{model}.png",
@@ -28,8 +28,6 @@ rule plot_extremes:
         svg="results/figures/fig3_extremes/{model}.svg",
     log:
         "results/logs/plot_extremes/{model}.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -44,7 +42,7 @@ rule plot_extremes:
 rule plot_variance_explained:
     input:
         metrics="results/evaluation/metrics.csv",
-        library=library("plots", "files"),
+        library=library("../scripts/plot_variance_explained.py"),
     output:
         png=report(
             figure("fig4_variance_explained")["png"],
@@ -54,8 +52,6 @@ rule plot_variance_explained:
         svg=figure("fig4_variance_explained")["svg"],
     log:
         "results/logs/plot_variance_explained.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -67,7 +63,7 @@ rule plot_variance_explained:
 rule plot_component_variance:
     input:
         metrics="results/evaluation/metrics.csv",
-        library=library("plots", "files"),
+        library=library("../scripts/plot_component_variance.py"),
     output:
         png=report(
             figure("fig5_component_variance")["png"],
@@ -77,8 +73,6 @@ rule plot_component_variance:
         svg=figure("fig5_component_variance")["svg"],
     log:
         "results/logs/plot_component_variance.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -92,7 +86,7 @@ rule plot_component_variance:
 rule plot_relative_variance:
     input:
         metrics="results/evaluation/metrics.csv",
-        library=library("plots", "files"),
+        library=library("../scripts/plot_relative_variance.py"),
     output:
         png=report(
             figure("fig6_relative_variance")["png"],
@@ -102,8 +96,6 @@ rule plot_relative_variance:
         svg=figure("fig6_relative_variance")["svg"],
     log:
         "results/logs/plot_relative_variance.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -116,7 +108,7 @@ rule plot_marker_error:
     input:
         metrics="results/evaluation/metrics.csv",
         noise="results/evaluation/noise_floor.csv",
-        library=library("plots", "files"),
+        library=library("../scripts/plot_marker_error.py"),
     output:
         png=report(
             figure("fig7_marker_error")["png"],
@@ -126,8 +118,6 @@ rule plot_marker_error:
         svg=figure("fig7_marker_error")["svg"],
     log:
         "results/logs/plot_marker_error.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -140,7 +130,7 @@ rule plot_marker_error_map:
     input:
         frames="results/aligned/frames.npz",
         model="results/models/{model}.json",
-        library=library("plots", "measures", "study", "files"),
+        library=library("../scripts/plot_marker_error_map.py"),
     output:
         png=report(
             "results/figures/marker_error_map/{model}.png",
@@ -152,8 +142,6 @@ rule plot_marker_error_map:
         table="results/evaluation/marker_error/{model}.csv",
     log:
         "results/logs/plot_marker_error_map/{model}.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

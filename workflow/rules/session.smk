@@ -10,14 +10,12 @@ rule check_session:
     input:
         unpack(intervals_input),
         recordings=recording_files(),
-        library=library("io", "axes", "clean", "config", "files", "study"),
+        library=library("../scripts/check_session.py"),
     output:
         recordings=SESSION_TABLE,
         reading=SESSION_READING,
     log:
         "results/logs/check_session.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

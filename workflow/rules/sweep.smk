@@ -11,7 +11,7 @@ localrules:
 rule align_heads_sweep:
     input:
         frames="results/clean/frames.npz",
-        library=library("align", "files", "study"),
+        library=library("../scripts/align_heads.py"),
     output:
         frames="results/sweep/{alignment}/aligned/frames.npz",
         residual="results/sweep/{alignment}/aligned/residual.csv",
@@ -19,8 +19,6 @@ rule align_heads_sweep:
         flagged="results/sweep/{alignment}/aligned/flagged.csv",
     log:
         "results/logs/align_heads_sweep/{alignment}.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -34,7 +32,7 @@ rule align_heads_sweep:
 rule evaluate_sweep_model:
     input:
         frames="results/sweep/{alignment}/aligned/frames.npz",
-        library=library("study", "evaluate", "validation", "files"),
+        library=library("../scripts/evaluate_sweep_model.py"),
     output:
         model="results/sweep/{alignment}/{guide_set}/degree{degree}/model.json",
         metrics="results/sweep/{alignment}/{guide_set}/degree{degree}/metrics.csv",
@@ -42,8 +40,6 @@ rule evaluate_sweep_model:
         "results/logs/evaluate_sweep_model/{alignment}/{guide_set}/degree{degree}.log",
     benchmark:
         "results/benchmarks/evaluate_sweep_model/{alignment}/{guide_set}/degree{degree}.tsv"
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -60,7 +56,7 @@ rule evaluate_sweep_model:
 rule summarize_sweep:
     input:
         metrics=sweep_metric_files(),
-        library=library("files"),
+        library=library("../scripts/summarize_sweep.py"),
     output:
         summary=report(
             "results/sweep/summary.csv",
@@ -69,8 +65,6 @@ rule summarize_sweep:
         ),
     log:
         "results/logs/summarize_sweep.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=500,
@@ -84,7 +78,7 @@ rule summarize_sweep:
 rule plot_sweep:
     input:
         summary="results/sweep/summary.csv",
-        library=library("plots", "files"),
+        library=library("../scripts/plot_sweep.py"),
     output:
         png=report(
             "results/sweep/figures/{by}.png",
@@ -94,8 +88,6 @@ rule plot_sweep:
         svg="results/sweep/figures/{by}.svg",
     log:
         "results/logs/plot_sweep/{by}.log",
-    conda:
-        "../envs/gnome.yaml"
     threads: 1
     resources:
         mem_mb=1000,

@@ -58,13 +58,22 @@ properties:
         type: object
         default: {}
       segments:
-        description: Cut each recording into utterances, by the file's own segments ({tier word, labels [...]}) or by a CSV of intervals ({intervals file.csv} with columns recording, utterance, start_s, end_s); null keeps one utterance per file.
+        description: Cut each recording into utterances, by the file's own segments ({tier word, labels [...]}), by a Praat TextGrid per recording ({textgrid "textgrids/{stem}.TextGrid", tier words}) or by a CSV of intervals ({intervals file.csv} with columns recording, utterance, start_s, end_s); null keeps one utterance per file (docs/preprocessing.md).
         type: [object, "null"]
         additionalProperties: false
         properties:
-          tier: {type: string, description: "Segment tier of the file (for example word or phone)."}
+          tier: {type: string, description: "Segment tier of the file (for example word or phone), or with textgrid the interval tier of the TextGrids."}
           labels: {type: [array, "null"], items: {type: string}, description: "Only segments with these labels."}
           intervals: {type: string, description: "CSV of intervals (recording, utterance, start_s, end_s)."}
+          textgrid:
+            type: string
+            pattern: "\\{stem\\}"
+            description: >-
+              Where each recording's Praat TextGrid is, a path pattern with {stem} (the recording's
+              file name without extension) and optionally {dir} (its folder), relative to the working
+              directory: "{dir}/{stem}.TextGrid" beside each recording, "textgrids/{stem}.TextGrid" in a
+              folder. Each interval of the tier with a label becomes an utterance named after it
+              (numbered where a label repeats).
         default: null
       truth:
         description: Optional CSV of true articulator trajectories (columns utterance, frame and one per articulator); with simulate it is the simulator's own.
@@ -128,10 +137,32 @@ properties:
         type: integer
         minimum: 0
         default: 10
+      min_utterance_frames:
+        description: Fewest frames an utterance must have (after cutting takes into utterances) to be kept; shorter ones are dropped, with the reason in selection.csv. The default, 4, is the fewest samples a cubic spline through an utterance needs.
+        type: integer
+        minimum: 1
+        default: 4
       fill_method:
         description: Interpolation of gaps, a not-a-knot cubic spline ("cubic") or a shape-preserving piecewise cubic ("pchip").
         enum: [cubic, pchip]
         default: cubic
+      lowpass_hz:
+        description: >-
+          Cutoff (Hz) of a zero-phase Butterworth low-pass filter run, after gap filling, on each
+          run of present samples of every marker (never across a gap left missing); a mapping gives
+          a cutoff per marker, with default for the markers it does not name and null for a marker
+          left unfiltered, for example {default: 20, TT: 40, REF: null}. Must be below half the
+          frame rate. null (the default) filters nothing (docs/preprocessing.md).
+        type: [number, object, "null"]
+        exclusiveMinimum: 0
+        additionalProperties: {type: [number, "null"], exclusiveMinimum: 0}
+        default: null
+      lowpass_order:
+        description: Order of the Butterworth filter of lowpass_hz; it runs forwards and backwards, so its magnitude response is squared (-6 dB at the cutoff, a roll-off of twice the order).
+        type: integer
+        minimum: 1
+        maximum: 10
+        default: 4
       remove_spikes:
         description: Remove samples with implausible speed and acceleration (then treated as gaps).
         type: boolean
@@ -340,6 +371,7 @@ properties:
         description: Largest difference in variance explained (fraction) that counts as "about as much".
         type: number
         minimum: 0
+        maximum: 1
         default: 0.02
       relative_variance_threshold:
         description: Share of the then remaining variance that components 1 and 2 must each explain.

@@ -2,7 +2,8 @@
 say what each file holds.
 
 In: input.recordings (recording files of one session), input.intervals (the CSV of intervals
-that cuts them into utterances, when config names one), params.reading (format, reader
+that cuts them into utterances, when config names one) or input.textgrids (the recordings'
+Praat TextGrids, found by read_session from the pattern in params.reading), params.reading (format, reader
 options, segments), params.axes (config corpus.axes), params.checked (the config sections
 that name markers and utterances: alignment, cleaning, guide_sets, guide_candidates, figures),
 params.made_with (the files and reading options, as JSON holds them).

@@ -1,7 +1,8 @@
 """Remove spikes, fill short gaps and keep the markers and utterances that are complete.
 
 In: input.recordings (recording files of one session), input.intervals (the CSV of intervals
-that cuts them into utterances, when config names one), params.reading (format, reader
+that cuts them into utterances, when config names one) or input.textgrids (the recordings'
+Praat TextGrids, which read_session finds by the pattern in params.reading), params.reading (format, reader
 options, how to cut recordings into utterances), params.axes (config corpus.axes: which
 recording axis points to the speaker's left, forward and up; null for the format's default),
 params.cleaning (keyword arguments of gnome.clean.clean_session).
@@ -9,12 +10,15 @@ Out: output.frames (frames file of the kept markers and utterances, in the anato
 with the recording axes it was read with as recording_axes),
 output.availability (utterance x marker share of frames present after filling),
 output.filled and output.spikes (samples filled, and removed as spikes, per utterance
-and marker), output.selection (every marker and utterance: kept or dropped, and why).
+and marker), output.lowpass (per marker: the low-pass cutoff and order, the runs of samples
+filtered and those too short to filter), output.selection (every marker and utterance: kept
+or dropped, and why).
 """
 
 from gnome.axes import axes_to_array, session_axes
 from gnome.clean import clean_session
 from gnome.files import log_to, save_frames, write_csv
+from gnome.lowpass import describe_lowpass
 from gnome.study import read_session
 
 log = log_to(snakemake.log[0])
@@ -50,6 +54,8 @@ save_frames(
 write_csv(session.availability, snakemake.output.availability, index=True)
 write_csv(session.filled, snakemake.output.filled, index=True)
 write_csv(session.spikes, snakemake.output.spikes, index=True)
+write_csv(session.lowpass, snakemake.output.lowpass, index=True)
+log.info("%s", describe_lowpass(session.lowpass))
 write_csv(selection.table(session.availability.columns, session.availability.index), snakemake.output.selection)
 log.info(
     "kept %d markers x %d utterances (%d frames); selection %s%s",

@@ -3,7 +3,8 @@
 AG501. The file starts with a text header::
 
     AG50xDATA_V003
-    0000000123                 (the header's total size in bytes, decimal digits)
+    00000123                   (the header's total size in bytes, 8 decimal digits as the
+                                AG501 software writes it; other digit counts are read too)
     NumberOfChannels=16
     SamplingFrequencyHz=250
     ...                        (more key=value lines, then padding up to the size)

@@ -1,0 +1,439 @@
+"""The library files a rule depends on are computed from its script's imports, and they are
+inputs by paths that survive a copy of the project.
+
+The static import walk (gnome._imports) is checked on a made-up package and against what the
+scripts really import. Then, in a copy of the checkout with a small finished run inside it,
+each library file is changed in turn: `snakemake -n` must plan every job of exactly the rules
+whose script reaches the file, and after them only what depends on their outputs. A copy of
+the whole checkout, and a project folder outside the checkout copied to a sibling folder, must
+plan nothing.
+"""
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from gnome._imports import ImportWalkError, input_path, reached_files
+
+REPO = Path(__file__).resolve().parents[2]
+RULES = REPO / "workflow" / "rules"
+PACKAGE = REPO / "workflow" / "gnome"
+SCHEMAS = REPO / "workflow" / "schemas"
+IGNORED = shutil.ignore_patterns("__pycache__", "*.egg-info", "*.pyc")
+
+# A small study: 8 utterances, two models (one linear, one cubic and guided), two components.
+SMALL = {
+    "simulation": {
+        "vowels": ["a", "i"],
+        "consonants": ["d", "p", "l", "sh"],
+        "reliable_vowels": ["a", "i"],
+        "reliable_consonants": ["d", "p", "l", "sh"],
+    },
+    "n_components": 2,
+    "models": {
+        "plain-linear": {"degree": 1, "guide_set": None},
+        "guided-cubic": {"degree": 3, "guide_set": "paper"},
+    },
+    "claims": {"components": 2, "variance_tolerance": 0.02, "relative_variance_threshold": 0.5},
+    "figures": {"extreme_components": 2},
+    "validation": {"scheme": "k-fold", "k": 2, "seed": 0, "bootstrap": 2},
+}
+
+
+def library_files():
+    """Every file of the library and of the schemas folder, relative to the checkout."""
+    files = []
+    for root in (PACKAGE, SCHEMAS):
+        for path in sorted(root.rglob("*")):
+            if path.is_file() and "__pycache__" not in path.parts and path.suffix != ".pyc":
+                files.append(path.relative_to(REPO).as_posix())
+    return files
+
+
+def rule_sources(rules_folder):
+    """rule name -> (the path its library input names, the path of its script or notebook)."""
+    sources = {}
+    for smk in sorted(Path(rules_folder).glob("*.smk")):
+        for block in re.split(r"(?m)^(?=rule |checkpoint )", smk.read_text())[1:]:
+            name = re.match(r"(?:rule|checkpoint) (\w+):", block).group(1)
+            library = re.search(r'^        library=library\("([^"]+)"\),$', block, re.M)
+            script = re.search(r'^    (?:script|notebook):\n        "([^"]+)"$', block, re.M)
+            sources[name] = (library and library.group(1), script and script.group(1))
+    return sources
+
+
+def reached(script, package=PACKAGE, schemas=SCHEMAS):
+    return reached_files(script, package, data_folders=[schemas])
+
+
+# ----------------------------------------------------------------------- the import walk
+def write_package(root):
+    """A package `gnome` with every kind of import, and a script and a notebook that use it."""
+    files = {
+        "gnome/__init__.py": "from .core import Thing\n",
+        "gnome/core.py": "import numpy as np\nfrom . import base\n\nclass Thing:\n    pass\n",
+        "gnome/base.py": "VALUE = 1\n",
+        "gnome/lazy.py": "def run():\n    from .deep.leaf import x\n    return x\n",
+        "gnome/deep/__init__.py": "",
+        "gnome/deep/leaf.py": "from ..base import VALUE as x\n",
+        "gnome/reader.py": (
+            "from importlib import resources\n\n"
+            "def page():\n    return resources.files('gnome').joinpath('page.html').read_text()\n"
+        ),
+        "gnome/page.html": "<p></p>\n",
+        "gnome/schema_user.py": "SCHEMA = 'thing.schema.json'\n",
+        "gnome/dynamic.py": "import importlib\nmodule = importlib.import_module('gnome.base')\n",
+        "gnome/unused.py": "import gnome.core\n",
+        "gnome/nested.py": "import gnome.deep.leaf as leaf\n",
+        "schemas/thing.schema.json": "{}\n",
+        "schemas/other.schema.json": "{}\n",
+        "scripts/attribute.py": "from gnome import Thing\n",
+        "scripts/lazy.py": "try:\n    from gnome.lazy import run\nexcept ImportError:\n    raise\n",
+        "scripts/modules.py": "from gnome import reader, schema_user\nimport os\n",
+        "scripts/nested.py": "import gnome.nested\n",
+        "scripts/dynamic.py": "from gnome.dynamic import module\n",
+        "scripts/nothing.py": "import json\nfrom . import sibling\n",
+    }
+    for name, text in files.items():
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
+        (root / name).write_text(text)
+    notebook = {
+        "cells": [
+            {"cell_type": "markdown", "source": ["import gnome.unused\n"]},
+            {"cell_type": "code", "source": ["%matplotlib inline\n", "!ls\n", "from gnome import lazy\n"]},
+        ]
+    }
+    (root / "scripts/audit.ipynb").write_text(json.dumps(notebook))
+    return root / "gnome"
+
+
+def names(paths, root):
+    return sorted(Path(path).relative_to(root).as_posix() for path in paths)
+
+
+@pytest.mark.parametrize(
+    "script, expected",
+    [
+        # An attribute of the package: the package's __init__ and what it imports.
+        ("attribute.py", ["gnome/__init__.py", "gnome/base.py", "gnome/core.py"]),
+        # A function-level import, inside a try, reaching a subpackage and a `..` import.
+        (
+            "lazy.py",
+            ["gnome/__init__.py", "gnome/base.py", "gnome/core.py", "gnome/deep/__init__.py",
+             "gnome/deep/leaf.py", "gnome/lazy.py"],
+        ),
+        # Modules by `from gnome import`, and the data files they name.
+        (
+            "modules.py",
+            ["gnome/__init__.py", "gnome/base.py", "gnome/core.py", "gnome/page.html",
+             "gnome/reader.py", "gnome/schema_user.py", "schemas/thing.schema.json"],
+        ),
+        (
+            "nested.py",
+            ["gnome/__init__.py", "gnome/base.py", "gnome/core.py", "gnome/deep/__init__.py",
+             "gnome/deep/leaf.py", "gnome/nested.py"],
+        ),
+        ("dynamic.py", ["gnome/__init__.py", "gnome/base.py", "gnome/core.py", "gnome/dynamic.py"]),
+        # A markdown cell is not code; magics and shell lines are left out.
+        (
+            "audit.ipynb",
+            ["gnome/__init__.py", "gnome/base.py", "gnome/core.py", "gnome/deep/__init__.py",
+             "gnome/deep/leaf.py", "gnome/lazy.py"],
+        ),
+        # Nothing of the package; a relative import in a script is not the package's.
+        ("nothing.py", []),
+    ],
+)
+def test_the_walk_finds_every_kind_of_import(tmp_path, script, expected):
+    package = write_package(tmp_path)
+    found = reached_files(tmp_path / "scripts" / script, package, data_folders=[tmp_path / "schemas"])
+    assert names(found, tmp_path) == expected
+
+
+def test_the_walk_follows_a_changed_import(tmp_path):
+    package = write_package(tmp_path)
+    script = tmp_path / "scripts" / "attribute.py"
+    assert "gnome/unused.py" not in names(reached_files(script, package), tmp_path)
+    (package / "base.py").write_text("VALUE = 1\n\ndef later():\n    import gnome.unused\n")
+    assert "gnome/unused.py" in names(reached_files(script, package), tmp_path)
+
+
+def test_an_import_of_a_module_the_package_lacks_names_the_file_and_line(tmp_path):
+    package = write_package(tmp_path)
+    (tmp_path / "scripts/typo.py").write_text("import os\nfrom gnome.plots import draw\n")
+    message = r"typo\.py, line 2: imports gnome\.plots, but the package has no module gnome\.plots \(no .*gnome/plots\.py or "
+    with pytest.raises(ImportWalkError, match=message + r"package folder\)"):
+        reached_files(tmp_path / "scripts/typo.py", package)
+    (package / "base.py").write_text("from .missing import x\n")
+    message = r"base\.py, line 1: imports gnome\.missing, but the package has no module gnome\.missing"
+    with pytest.raises(ImportWalkError, match=message):
+        reached_files(tmp_path / "scripts/attribute.py", package)
+
+
+def test_a_file_that_cannot_be_walked_is_named(tmp_path):
+    package = write_package(tmp_path)
+    (tmp_path / "scripts/broken.py").write_text("from gnome import (\n")
+    with pytest.raises(ImportWalkError, match=r"broken\.py, line 1: not valid Python, so its imports cannot be found"):
+        reached_files(tmp_path / "scripts/broken.py", package)
+    (tmp_path / "scripts/bad.ipynb").write_text("[]")
+    message = r"bad\.ipynb: not a Jupyter notebook \(expected JSON with a 'cells' list\)"
+    with pytest.raises(ImportWalkError, match=message):
+        reached_files(tmp_path / "scripts/bad.ipynb", package)
+    with pytest.raises(ImportWalkError, match=r"absent\.py: cannot be read to find its imports"):
+        reached_files(tmp_path / "scripts/absent.py", package)
+    (package / "deep/leaf.py").write_text("from ...outside import x\n")
+    with pytest.raises(ImportWalkError, match=r"leaf\.py, line 1: relative import beyond the top of the package"):
+        reached_files(tmp_path / "scripts/lazy.py", package)
+
+
+def test_input_paths_are_relative_inside_the_working_directory_and_absolute_outside(tmp_path):
+    (tmp_path / "code/workflow").mkdir(parents=True)
+    (tmp_path / "project").mkdir()
+    module = tmp_path / "code/workflow/model.py"
+    assert input_path(module, tmp_path / "code") == "workflow/model.py"
+    assert input_path(module, tmp_path / "project") == str(module.resolve())
+
+
+# ------------------------------------------------------------- the workflow's own scripts
+def test_every_rule_takes_its_library_inputs_from_the_script_it_runs():
+    sources = rule_sources(RULES)
+    assert len(sources) > 20
+    for rule, (library, script) in sources.items():
+        assert library == script, f"rule {rule}: library({library!r}) but its script is {script!r}"
+
+
+def test_the_walk_finds_what_the_issue_found_missing():
+    scripts = RULES.parent / "scripts"
+
+    def files(script):
+        return set(names(reached(scripts / script), REPO / "workflow"))
+
+    assert "gnome/measures.py" in files("evaluate_models.py")
+    assert {"gnome/io.py", "gnome/formats/c3d.py", "gnome/formats/_common.py"} <= files("clean_recordings.py")
+    assert "gnome/explorer_template.html" in files("build_explorer.py")
+    assert "schemas/config.schema.yaml" in files("check_session.py")
+    assert "gnome/explorer_template.html" not in files("plot_availability.py")
+    for plot in scripts.glob("plot_*.py"):
+        assert "gnome/files.py" in files(plot.name), plot.name
+    assert "gnome/audit.py" in set(names(reached(REPO / "workflow/notebooks/audit.py.ipynb"), REPO / "workflow"))
+
+
+# Each script's imports run in a fresh set of modules: what Python loads is a lower bound of
+# what the walk must find (the walk also follows imports inside functions).
+LOADED = r"""
+import ast, json, sys
+from pathlib import Path
+found = {}
+for path in sys.argv[1:]:
+    if path.endswith(".ipynb"):
+        cells = json.loads(Path(path).read_text())["cells"]
+        text = "\n".join(
+            line for cell in cells if cell["cell_type"] == "code"
+            for line in "".join(cell["source"]).splitlines() if not line.lstrip().startswith(("%", "!"))
+        )
+    else:
+        text = Path(path).read_text()
+    for name in [name for name in sys.modules if name == "gnome" or name.startswith("gnome.")]:
+        del sys.modules[name]
+    tree = ast.parse(text)
+    imports = [node for node in tree.body if isinstance(node, (ast.Import, ast.ImportFrom))]
+    exec(compile(ast.Module(body=imports, type_ignores=[]), path, "exec"), {})
+    found[path] = sorted(
+        module.__file__ for name, module in sys.modules.items()
+        if (name == "gnome" or name.startswith("gnome.")) and getattr(module, "__file__", None)
+    )
+print(json.dumps(found))
+"""
+
+
+@pytest.mark.slow
+def test_the_walk_finds_every_module_the_scripts_load():
+    sources = [*sorted((RULES.parent / "scripts").glob("*.py")), RULES.parent / "notebooks/audit.py.ipynb"]
+    done = subprocess.run(
+        [sys.executable, "-c", LOADED, *map(str, sources)], capture_output=True, text=True, cwd=REPO,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    loaded = json.loads(done.stdout)
+    assert len(loaded) == len(sources)
+    for source, modules in loaded.items():
+        modules = {Path(module).resolve() for module in modules}
+        assert PACKAGE.resolve() / "__init__.py" in modules, source
+        missing = modules - set(reached(source))
+        assert not missing, f"{source}: the walk misses {sorted(map(str, missing))}"
+
+
+# ------------------------------------------------------------------ a small finished run
+def copy_checkout(target):
+    """The checkout's workflow as a user has it: the Snakefile and workflow/, the small config."""
+    target.mkdir(parents=True)
+    shutil.copy2(REPO / "Snakefile", target / "Snakefile")
+    shutil.copytree(REPO / "workflow", target / "workflow", ignore=IGNORED)
+    return target
+
+
+def snakemake(directory, *args, checkout=None):
+    """Snakemake from ``directory``: the checkout's own (inside it) or a project folder's."""
+    command = [sys.executable, "-m", "snakemake"]
+    if checkout is not None:
+        command += ["--snakefile", str(checkout / "Snakefile")]
+    profile = (checkout or directory) / "workflow" / "profiles" / "default"
+    command += ["--workflow-profile", str(profile), *args]
+    return subprocess.run(
+        command, capture_output=True, text=True, cwd=directory,
+        env={**os.environ, "PYTHONHASHSEED": "0", "MPLBACKEND": "Agg"},
+    )
+
+
+def copy_run(source, target):
+    """A copy of a finished folder, file times kept (so nothing in it is out of date)."""
+    return Path(shutil.copytree(source, target, symlinks=True))
+
+
+def planned_jobs(directory, checkout=None):
+    """The dry run's jobs: (rule, its input files, the reason it is planned) for each."""
+    plan = snakemake(directory, "--dry-run", checkout=checkout)
+    assert plan.returncode == 0, plan.stderr[-3000:]
+    text = plan.stdout + plan.stderr
+    jobs = []
+    for block in re.split(r"^(?:local)?(?:rule|checkpoint) ", text, flags=re.M)[1:]:
+        rule = block.split(":", 1)[0].strip()
+        inputs = re.search(r"^\s+input: (.*)$", block, re.M)
+        reason = re.search(r"^\s+reason: (.*)$", block, re.M)
+        jobs.append(
+            (
+                rule,
+                [name.strip() for name in inputs.group(1).split(",")] if inputs else [],
+                reason.group(1) if reason else "",
+            )
+        )
+    return jobs, text
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """The small study run inside a copy of the checkout, as the README's command runs it."""
+    checkout = copy_checkout(tmp_path_factory.mktemp("inside") / "checkout")
+    config = {**yaml.safe_load((REPO / "config.yaml").read_text()), **SMALL}
+    (checkout / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    done = snakemake(checkout)
+    assert done.returncode == 0, done.stderr[-5000:]
+    return checkout
+
+
+@pytest.fixture(scope="module")
+def dag(study):
+    """The run's jobs (rule -> how many) and the rule graph (rule -> the rules that use its output)."""
+    forced = snakemake(study, "--dry-run", "--forceall", "--quiet", "rules")
+    assert forced.returncode == 0, forced.stderr[-3000:]
+    counts = {}
+    for line in (forced.stdout + forced.stderr).splitlines():
+        match = re.match(r"^\s*([a-z_]+)\s+(\d+)\s*$", line)
+        if match and match.group(1) != "total":
+            counts[match.group(1)] = int(match.group(2))
+    graph = snakemake(study, "--rulegraph")
+    assert graph.returncode == 0, graph.stderr[-3000:]
+    labels = dict(re.findall(r'^\s*(\d+)\[label = "(\w+)"', graph.stdout, re.M))
+    users = {rule: set() for rule in labels.values()}
+    for source, target in re.findall(r"^\s*(\d+) -> (\d+)", graph.stdout, re.M):
+        users[labels[source]].add(labels[target])
+    assert "fit_model" in counts and counts["fit_model"] == 2, forced.stdout[-3000:]
+    return counts, users
+
+
+def downstream(rules, users):
+    found, queue = set(), list(rules)
+    while queue:
+        for user in users.get(queue.pop(), ()):
+            if user not in found:
+                found.add(user)
+                queue.append(user)
+    return found
+
+
+@pytest.mark.slow
+def test_a_finished_run_has_nothing_to_do(study):
+    jobs, text = planned_jobs(study)
+    assert not jobs and "Nothing to be done" in text, text[-3000:]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("changed", library_files())
+def test_a_changed_library_file_plans_exactly_the_rules_that_reach_it(study, dag, changed):
+    counts, users = dag
+    sources = rule_sources(study / "workflow" / "rules")
+    readers = {
+        rule for rule, (_, script) in sources.items()
+        if rule in counts and script
+        and (study / changed).resolve()
+        in reached(study / "workflow/rules" / script, study / "workflow/gnome", study / "workflow/schemas")
+    }
+    target = study / changed
+    text, times = target.read_bytes(), target.stat()
+    comment = {".html": b"<!-- changed -->\n", ".json": b"\n"}.get(target.suffix, b"# changed\n")
+    try:
+        target.write_bytes(text + comment)
+        # Newer than every output, whatever the file system's time resolution.
+        newest = max(path.stat().st_mtime for path in (study / "results").rglob("*") if path.is_file())
+        os.utime(target, (newest + 5, newest + 5))
+        jobs, plan = planned_jobs(study)
+    finally:
+        target.write_bytes(text)
+        os.utime(target, ns=(times.st_atime_ns, times.st_mtime_ns))
+    planned = [rule for rule, _, _ in jobs]
+    # The jobs that read the file are every job of the rules whose script reaches it.
+    assert {rule for rule, inputs, _ in jobs if changed in inputs} == readers, plan[-4000:]
+    for rule in readers:
+        assert planned.count(rule) == counts[rule], (rule, plan[-4000:])
+    # After them only what uses their outputs, planned for that reason alone.
+    assert set(planned) - {"all"} == readers | (downstream(readers, users) - {"all"}), plan[-4000:]
+    for rule, inputs, reason in jobs:
+        if changed not in inputs:
+            assert re.fullmatch(r"Input files updated by another job: [^;]*", reason), (rule, reason)
+    if readers:
+        assert any(f"Updated input files: {changed}" in reason for _, _, reason in jobs), plan[-3000:]
+    else:
+        assert "Nothing to be done" in plan, plan[-3000:]
+
+
+@pytest.mark.slow
+def test_the_whole_checkout_copied_elsewhere_plans_nothing(study, tmp_path):
+    moved = copy_run(study, tmp_path / "elsewhere" / "copy-of-checkout")
+    jobs, text = planned_jobs(moved)
+    assert not jobs and "Nothing to be done" in text, text[-3000:]
+
+
+@pytest.mark.slow
+def test_a_project_folder_outside_the_checkout_copied_to_a_sibling_plans_nothing(study, tmp_path):
+    project = tmp_path / "projects" / "session"
+    project.mkdir(parents=True)
+    shutil.copy2(study / "config.yaml", project / "config.yaml")
+    done = snakemake(project, checkout=study)
+    assert done.returncode == 0, done.stderr[-5000:]
+    # The library inputs name the checkout's files where they are, so a copy names the same.
+    jobs, text = planned_jobs(project, checkout=study)
+    assert not jobs and "Nothing to be done" in text, text[-3000:]
+    sibling = copy_run(project, tmp_path / "projects" / "session-copy")
+    jobs, text = planned_jobs(sibling, checkout=study)
+    assert not jobs and "Nothing to be done" in text, text[-3000:]
+    # And a change to the code still reaches the copy's rules.
+    plots = study / "workflow/gnome/plots.py"
+    text, times = plots.read_bytes(), plots.stat()
+    try:
+        plots.write_bytes(text + b"# changed\n")
+        newest = max(path.stat().st_mtime for path in (sibling / "results").rglob("*") if path.is_file())
+        os.utime(plots, (newest + 5, newest + 5))
+        jobs, plan = planned_jobs(sibling, checkout=study)
+    finally:
+        plots.write_bytes(text)
+        os.utime(plots, ns=(times.st_atime_ns, times.st_mtime_ns))
+    readers = {rule for rule, inputs, _ in jobs if str(plots.resolve()) in inputs}
+    assert {"plot_availability", "plot_marker_layout", "animate_component", "build_explorer"} <= readers, plan[-3000:]
+    assert not {"fit_model", "clean_recordings", "suggest_guides"} & {rule for rule, _, _ in jobs}, plan[-3000:]
