@@ -520,15 +520,16 @@ def test_the_recordings_table_has_a_row_per_utterance_and_drives_the_checks():
     rng = np.random.default_rng(0)
     recordings = {
         "0021": Recording(rng.normal(size=(30, 3, 3)), ["TT", "TB", "LL"], 250.0, source="pos/0021.pos"),
-        "0022": Recording(rng.normal(size=(20, 2, 3)), ["TT", "TB"], 250.0, source="pos/0022.pos"),
+        "0022": Recording(rng.normal(size=(20, 2, 3)), ["TT", "TB body"], 250.0, source="pos/0022.pos"),
     }
     table = recordings_table(recordings)
     assert table.to_dict("records") == [
-        {"file": "pos/0021.pos", "utterance": "0021", "n_frames": 30, "rate_hz": 250.0, "n_dims": 3, "markers": "TT TB LL"},
-        {"file": "pos/0022.pos", "utterance": "0022", "n_frames": 20, "rate_hz": 250.0, "n_dims": 3, "markers": "TT TB"},
+        {"file": "pos/0021.pos", "utterance": "0021", "n_frames": 30, "rate_hz": 250.0, "n_dims": 3, "markers": '["TT", "TB", "LL"]'},
+        {"file": "pos/0022.pos", "utterance": "0022", "n_frames": 20, "rate_hz": 250.0, "n_dims": 3, "markers": '["TT", "TB body"]'},
     ]
     config = load(session(guide_sets={"g": TONGUE}, cleaning={"keep_utterances": ["0023"]}))
     assert check_recordings(config, table) == [
+        "config guide_sets.g[1] 'body': marker 'TB' is missing from 1 of 2 recordings: pos/0022.pos",
         "config guide_sets.g[2] 'lips': marker 'LL' is missing from 1 of 2 recordings: pos/0022.pos",
         "config cleaning.keep_utterances: utterance '0023' is not in the recordings (utterances are: 0021, 0022)",
     ]

@@ -1,6 +1,7 @@
 """A short session config over recordings of one's own plans every output; a broken one stops
 before any work with one readable line per problem."""
 
+import json
 import os
 import re
 import subprocess
@@ -101,7 +102,7 @@ def test_the_recordings_table_says_what_each_file_holds_and_serves_the_next_star
     assert len(table) == 10 and table["file"].str.startswith("c3d/").all()
     assert table.loc[table["utterance"] == "a-d-a", "file"].item() == "c3d/a-d-a.c3d"
     assert set(table["n_dims"]) == {"3"} and set(table["rate_hz"].astype(float)) == {100.0}
-    assert table["markers"].str.split().map(len).eq(30).all()
+    assert table["markers"].map(json.loads).map(len).eq(30).all()
     assert not (directory / "results/clean").exists()
     # At the next start the markers come from the table (current: newer than the files, same reading).
     table["markers"] = table["markers"].str.replace(" CHN ", " ", regex=False)

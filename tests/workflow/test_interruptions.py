@@ -144,8 +144,10 @@ def study_files(directory):
 
 
 def without_stamp(report):
-    # The report says when it was made ("... 2026-12-16T16:27:36 ..."); nothing else differs.
-    return re.sub(rb"\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}:\d{2}(\.\d+)?", b"<time>", report)
+    # The report says when it was made and when each job ran and for how long
+    # ("starttime": "2026-12-16T16:27:36.123", "runtime": 4.38); nothing else may differ.
+    report = re.sub(rb"\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}:\d{2}(\.\d+)?", b"<time>", report)
+    return re.sub(rb'"runtime": [0-9.e+-]+', b'"runtime": <seconds>', report)
 
 
 def assert_same_as(rerun, reference):

@@ -7,6 +7,8 @@ third changes everything else at once: one thread for numba, OpenMP and OpenBLAS
 kernels for an older x86-64 core, and numba compiling for a generic x86-64 CPU.
 """
 
+import base64
+import json
 import os
 import re
 import shutil
@@ -50,7 +52,16 @@ ONE_THREAD = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_TH
 OLDER_CORE = {"OPENBLAS_CORETYPE": "Sandybridge"}
 GENERIC_CPU = {"NUMBA_CPU_NAME": "generic"}
 
-pytestmark = pytest.mark.slow
+
+
+def test_no_compiled_loop_lets_the_compiler_reorder_its_arithmetic():
+    # numba's fastmath lets LLVM choose the order of a sum, and it chose differently on a first
+    # run than from the cache, and per CPU; fast, so it runs without the slow runs below.
+    from gnome import _kernels
+
+    loops = {name: value for name, value in vars(_kernels).items() if hasattr(value, "targetoptions")}
+    assert len(loops) > 20
+    assert {name: loop.targetoptions["fastmath"] for name, loop in loops.items() if loop.targetoptions.get("fastmath")} == {}
 
 
 def study(directory, cache, **environment):
@@ -79,14 +90,55 @@ def without_stamp(report):
     return re.sub(rb"\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}:\d{2}(\.\d+)?", b"<time>", report)
 
 
+def without_runtimes(report):
+    # Its plot of the jobs' run times is about the run too.
+    return re.sub(rb'"runtime": [0-9.e+-]+', b'"runtime": <seconds>', report)
+
+
+# What the audit records of the platform that the variations change, and nothing else may.
+PLATFORM_ROWS = (b"target CPU", b"threads", *(name.encode() for name in {**ONE_THREAD, **OLDER_CORE, **GENERIC_CPU}))
+AUDIT = ("results/audit/platform.csv", "results/audit/audit.html", "results/audit/audit.ipynb")
+
+
+def without_platform(audit):
+    """An audit file without the rows that name the threads, the CPU target or the variables varied."""
+    audit = re.sub(rb"<tr>.*?</tr>", lambda row: b"" if any(name in row[0] for name in PLATFORM_ROWS) else row[0], audit, flags=re.DOTALL)
+    return b"\n".join(line for line in audit.split(b"\n") if not any(name in line for name in PLATFORM_ROWS))
+
+
+def without_embedded_audit(report):
+    """The report with every embedded file that holds the audit's platform table left out."""
+
+    def embedded(match):
+        try:
+            data = base64.b64decode(match.group(2), validate=True)
+        except ValueError:
+            return match.group(0)
+        return match.group(1) + b"<audit page>" if b"target CPU" in data else match.group(0)
+
+    return re.sub(rb"(data:[\w/+.-]+(?:;[\w-]+=[\w-]+)*;base64,)([A-Za-z0-9+/=]+)", embedded, report)
+
+
 def outputs(directory):
-    """Every output of a run by its path, as bytes (the report without its time stamp)."""
+    """Every output of a run by its path, as bytes (the report without its time stamp and run
+    times, the audit without the platform rows that the variations change)."""
     found = {}
     for path in sorted((directory / "results").rglob("*")):
         relative = path.relative_to(directory).as_posix()
         if path.is_file() and not relative.startswith(RUN_RECORDS):
             found[relative] = path.read_bytes()
-    found[REPORT] = without_stamp(found[REPORT])
+    # The report embeds the audit page whole: it is compared through the page itself.
+    found[REPORT] = without_embedded_audit(without_runtimes(without_stamp(found[REPORT])))
+    notebook = json.loads(found[AUDIT[2]])
+    for cell in notebook["cells"]:
+        for output in cell.get("outputs", []):
+            text = "".join(output.get("data", {}).get("text/plain", []))
+            if "target CPU" in text:
+                # The plain-text table's column widths follow its longest value.
+                del output["data"]["text/plain"]
+    found[AUDIT[2]] = json.dumps(notebook, indent=1).encode()
+    for name in AUDIT:
+        found[name] = without_platform(found[name])
     return found
 
 
@@ -107,6 +159,7 @@ def differences(files, reference):
     return [path for path in reference if files[path] != reference[path]]
 
 
+@pytest.mark.slow
 def test_the_reference_run_writes_every_kind_of_output(runs):
     files = runs["warm"]
     assert set(KINDS) <= set(files), sorted(set(KINDS) - set(files))
@@ -114,9 +167,11 @@ def test_the_reference_run_writes_every_kind_of_output(runs):
     assert b"<time>" in files[REPORT]
 
 
+@pytest.mark.slow
 def test_a_cold_cache_gives_the_bytes_of_a_warm_one(runs):
     assert differences(runs["cold"], runs["warm"]) == []
 
 
+@pytest.mark.slow
 def test_threads_blas_kernels_and_cpu_target_change_no_byte(runs):
     assert differences(runs["varied"], runs["warm"]) == []

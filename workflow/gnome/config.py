@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import difflib
 import glob
+import json
 import re
 from collections import Counter
 from collections.abc import Mapping
@@ -737,8 +738,18 @@ def _file_problems(config, base_dir):
 RECORDINGS_COLUMNS = ("file", "utterance", "n_frames", "rate_hz", "n_dims", "markers")
 
 
+def markers_cell(markers):
+    """A list of marker names as one table cell: a JSON list, since a name may hold spaces."""
+    return json.dumps([str(marker) for marker in markers], ensure_ascii=False)
+
+
+def markers_from_cell(cell):
+    """The marker names of a cell written by :func:`markers_cell`."""
+    return [str(marker) for marker in json.loads(cell)]
+
+
 def recordings_table(recordings, files=None):
-    """One row per utterance: file, utterance, n_frames, rate_hz, n_dims, markers (joined by spaces).
+    """One row per utterance: file, utterance, n_frames, rate_hz, n_dims, markers (a JSON list).
 
     recordings : dict of utterance name -> gnome.io.Recording (as gnome.study.read_session
         returns them)
@@ -757,7 +768,7 @@ def recordings_table(recordings, files=None):
                 "n_frames": coords.shape[0],
                 "rate_hz": float(recording.rate_hz),
                 "n_dims": coords.shape[2] if coords.ndim == 3 else 0,
-                "markers": " ".join(recording.markers),
+                "markers": markers_cell(recording.markers),
             }
         )
     return pd.DataFrame(rows, columns=list(RECORDINGS_COLUMNS))
@@ -918,7 +929,7 @@ def check_recordings(config, table):
             )
     markers_by_recording = {}
     for file, markers in zip(table["file"], table["markers"]):
-        markers_by_recording.setdefault(str(file), str(markers).split())
+        markers_by_recording.setdefault(str(file), markers_from_cell(markers))
     dims = sorted(set(int(d) for d in table["n_dims"]))
     frames = {str(u): None if n is None or n != n else int(n) for u, n in zip(table["utterance"], table["n_frames"])}
     return (
@@ -938,7 +949,7 @@ def _lowpass_problems(config, table):
         return []
     problems = []
     for file, rate_hz, markers in zip(table["file"], table["rate_hz"], table["markers"]):
-        markers = str(markers).split()
+        markers = markers_from_cell(markers)
         try:
             cutoffs = marker_cutoffs(lowpass, markers)
         except ValueError:

@@ -12,7 +12,9 @@ from gnome._imports import ImportWalkError, input_path, reached_files
 from gnome.animate import component_slug
 from gnome.config import (
     check_recordings,
+    RECORDINGS_COLUMNS,
     cleaning_arguments,
+    markers_cell,
     recording_paths,
     recordings_table,
     textgrid_files,
@@ -21,11 +23,10 @@ from gnome.files import read_table
 from gnome.study import read_session
 from gnome.synth import MARKERS, utterance_ids
 
-
 # OpenBLAS picks its kernels per CPU, and they round differently: every job uses the same
 # ones, which any x86-64 CPU runs, so results have the same bytes on any such machine
-# (docs/reproducibility.md).
-os.environ["OPENBLAS_CORETYPE"] = "Nehalem"
+# (docs/reproducibility.md). The workflow sets this for its jobs; it never reads it.
+os.environ.update(OPENBLAS_CORETYPE="Nehalem")
 
 
 wildcard_constraints:
@@ -203,6 +204,9 @@ SESSION_READING = "results/session/reading.json"
 def session_reading():
     """What the recordings table depends on besides the files' contents, as JSON would hold it."""
     reading = {
+        # The table's layout: a table of another layout is read anew, never parsed.
+        "table_columns": list(RECORDINGS_COLUMNS),
+        "markers_cell": "json",
         "files": recording_files(),
         **reading_options(),
         "axes": config["corpus"]["axes"],
@@ -237,7 +241,7 @@ def session_table():
                 "n_frames": None,
                 "rate_hz": config["simulation"]["rate_hz"],
                 "n_dims": 3,
-                "markers": " ".join(MARKERS),
+                "markers": markers_cell(MARKERS),
             }
         )
     options = reading_options()

@@ -15,7 +15,7 @@ the config names a marker or utterance the recordings lack.
 
 import json
 
-from gnome.config import check_recordings, recordings_table
+from gnome.config import check_recordings, markers_from_cell, recordings_table
 from gnome.files import log_to, write_csv, write_text
 from gnome.study import read_session
 
@@ -45,5 +45,5 @@ log.info(
     table["file"].nunique(),
     len(table),
     int(table["n_frames"].sum()),
-    " ".join(dict.fromkeys(" ".join(table["markers"]).split())),
+    " ".join(dict.fromkeys(m for cell in table["markers"] for m in markers_from_cell(cell))),
 )
