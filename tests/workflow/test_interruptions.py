@@ -18,17 +18,13 @@ from gnome.files import temporary_owner
 from samples import REDUCED_CORPUS
 
 REPO = Path(__file__).resolve().parents[2]
-# The reduced corpus trimmed further (6 reliable utterances, 2 that cleaning drops, two models,
-# three components), so that a run is short and still has every kind of job and output.
+# The reduced corpus trimmed further (6 reliable utterances, 2 that cleaning drops, three
+# components), so that a run is shorter and still has every kind of job and output.
 TRIMMED = {
     "simulation": {
         **REDUCED_CORPUS,
         "consonants": ["d", "p", "l", "t"],
         "reliable_consonants": ["d", "p", "l"],
-    },
-    "models": {
-        "plain-linear": {"degree": 1, "guide_set": None},
-        "guided-cubic": {"degree": 3, "guide_set": "paper"},
     },
     "n_components": 3,
     "claims": {"components": 3},
