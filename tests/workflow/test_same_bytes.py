@@ -116,7 +116,9 @@ def without_embedded_audit(report):
             return match.group(0)
         return match.group(1) + b"<audit page>" if b"target CPU" in data else match.group(0)
 
-    return re.sub(rb"(data:[\w/+.-]+(?:;[\w-]+=[\w-]+)*;base64,)([A-Za-z0-9+/=]+)", embedded, report)
+    report = re.sub(rb'(data:[\w/+.-]+(?:;[\w-]+=[^;,"]+)*;base64,)([A-Za-z0-9+/=]+)', embedded, report)
+    # Its entry also gives the page's size, which the platform rows change.
+    return re.sub(rb'("results/audit/audit\.html": \{[^{}]*?"size": ")[^"]*"', rb'\1<size>"', report)
 
 
 def outputs(directory):
