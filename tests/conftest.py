@@ -1,12 +1,21 @@
+import os
 import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
+from hypothesis import settings
 
 # The oracle module lives beside the tests.
 sys.path.insert(0, str(Path(__file__).parent))
+
+from hypothesis_profiles import DEFAULT_PROFILE, register  # noqa: E402
+
+# Quick by default; .ci/run selects the full counts. --hypothesis-profile, read later by
+# hypothesis' pytest plugin, overrides this.
+register()
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", DEFAULT_PROFILE))
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((REPO / "config.yaml").read_text())

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 from scipy.spatial.transform import Rotation
 
 from gnome.align import (
@@ -44,7 +45,7 @@ def test_kabsch_recovers_a_known_rotation_and_translation_under_noise():
     assert np.allclose(np.linalg.det(fit.rotation), 1.0)
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=examples(50), deadline=None)
 @given(
     angles=st.tuples(*[st.floats(-180, 180)] * 3),
     shift=st.tuples(*[st.floats(-500, 500)] * 3),
@@ -135,7 +136,7 @@ def test_umeyama_recovers_a_known_scale_rotation_and_translation_under_noise():
     assert np.median(fit_rigid(moved, HEAD).residual) > 5 * np.median(fit.residual)
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=examples(50), deadline=None)
 @given(
     angles=st.tuples(*[st.floats(-180, 180)] * 3),
     shift=st.tuples(*[st.floats(-500, 500)] * 3),
@@ -160,7 +161,7 @@ def random_affine(rng, n_dims=3):
     return u @ np.diag(rng.uniform(0.8, 1.25, size=n_dims)) @ v.T, rng.normal(scale=50, size=n_dims)
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=examples(50), deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_affine_is_exact_on_four_markers_and_carries_the_others(seed):
     rng = np.random.default_rng(seed)
@@ -280,7 +281,7 @@ def test_first_frame_reference_equals_frame_zero():
 # ------------------------------------------------------------------------- 2-D
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=examples(50), deadline=None)
 @given(angle=st.floats(-180, 180), shift=st.tuples(st.floats(-500, 500), st.floats(-500, 500)))
 def test_2d_kabsch_undoes_a_planar_rotation(angle, shift):
     reference = HEAD[:, 1:]  # the midsagittal (y, z) plane

@@ -7,6 +7,7 @@ import pytest
 import scipy.io
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 
 from gnome import plots
 from gnome.axes import (
@@ -114,7 +115,7 @@ def mappings(draw, n_dims=None):
 finite = st.floats(-1e4, 1e4, allow_nan=False, width=64)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(mapping=mappings(), data=st.data())
 def test_from_anatomical_undoes_to_anatomical_exactly(mapping, data):
     n_dims = len(mapping)
@@ -130,7 +131,7 @@ def test_from_anatomical_undoes_to_anatomical_exactly(mapping, data):
     np.testing.assert_allclose(np.linalg.norm(oriented, axis=1), np.linalg.norm(coords, axis=1), rtol=1e-15)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(deadline=None)
 @given(mapping=mappings())
 def test_a_valid_mapping_is_accepted_in_any_key_order_case_and_spacing(mapping):
     shuffled = {key: f" {value.upper()} " for key, value in reversed(list(mapping.items()))}

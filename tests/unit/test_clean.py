@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 
 from gnome.clean import (
     clean_session,
@@ -223,7 +224,7 @@ def brute_force(complete, frames, forced, dropped, forced_rows=()):
     return best
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(data=st.data())
 def test_exact_selection_equals_brute_force(data):
     n_utterances = data.draw(st.integers(1, 7), label="n_utterances")

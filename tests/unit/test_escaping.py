@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from gnome import Model, audit
-from gnome.config import ConfigError, check_recordings, load_config, script_breaker
+from gnome.config import ConfigError, check_recordings, load_config, markers_cell, script_breaker
 from gnome.explorer import _json_for_script, explorer_page
 
 REPO = Path(__file__).resolve().parents[2]
@@ -278,7 +278,7 @@ def test_recording_files_whose_paths_would_break_out_of_a_script_are_refused():
             "n_frames": [10, 10],
             "rate_hz": [100.0, 100.0],
             "n_dims": [3, 3],
-            "markers": [" ".join(["RTMP", "LTMP", "FHC", "NSR"])] * 2,
+            "markers": [markers_cell(["RTMP", "LTMP", "FHC", "NSR"])] * 2,
         }
     )
     problems = check_recordings(config, table)

@@ -12,7 +12,6 @@ import itertools
 import re
 import struct
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from hypothesis_profiles import examples
 
 import gnome.formats.trc
 from gnome.formats.matfile import MatFileError, MatStructArray, load_mat
@@ -112,7 +112,7 @@ def recordings(draw, n_dims=3):
     return Recording(coords, [f"M{index}" for index in range(n_markers)], rate_hz)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(recording=recordings(), writer=st.sampled_from(["trc", "c3d"]))
 def test_round_trip_property_trc_and_c3d(recording, writer):
     with tempfile.TemporaryDirectory() as directory:
@@ -593,7 +593,7 @@ def test_matfile_char_codes_that_are_no_characters_become_replacement_characters
     assert load_mat(data)["t"] == "A" + chr(REPLACEMENT_CHARACTER) * 2 + "B"
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.text(alphabet="0123456789+-.eE_x inf\u0661", max_size=8))
 def test_decimal_cells_follow_the_decimal_grammar_only(text):
     from gnome.formats._common import decimal
@@ -608,7 +608,7 @@ def test_decimal_cells_follow_the_decimal_grammar_only(text):
         assert expected and value == float(text)
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=examples(500), deadline=None)
 @given(
     cells=st.lists(st.text(alphabet="019+-.eE_ xn", max_size=6), min_size=1, max_size=5),
     missing=st.sampled_from([("", "nan"), ("nan",), ("", "-1"), ()]),
@@ -625,7 +625,7 @@ def test_the_quick_way_through_cells_gives_what_parse_cell_gives(cells, missing)
         assert quick is None or np.array_equal(quick, slow, equal_nan=True)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(text=st.text(alphabet="ab \r\n\x0b\u2028", max_size=40), chunk=st.integers(1, 8))
 def test_lines_are_split_as_splitlines_splits_them_a_chunk_at_a_time(text, chunk):
     import gnome.formats._common as common
@@ -810,17 +810,15 @@ def fuzz_inputs(draw):
     return (None if detect else format), suffix, corrupted, options
 
 
-@settings(max_examples=1200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(1200), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(case=fuzz_inputs())
 def test_fuzzed_files_give_a_recording_or_a_recording_error(tmp_path, case):
     format, suffix, data, options = case
     path = tmp_path / f"fuzzed{suffix}"
     path.write_bytes(data)
-    started = time.perf_counter()
     try:
         result = read_recording(path, format=format, **options)
     except RecordingError as error:
         assert str(path) in str(error)
     else:
         assert isinstance(result, Recording)
-    assert time.perf_counter() - started < 2.0

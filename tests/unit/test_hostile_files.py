@@ -10,8 +10,9 @@ limits are those of :mod:`gnome.formats._common` (docs/formats.md).
 
 Resource bounds are measured in a fresh interpreter: peak resident memory
 (the address space's high-water mark, VmHWM, the interpreter with numpy and gnome included) at most
-200 MB, and the read at most 1 s. Both are bounds, not benchmarks: the refusals take a few
-milliseconds and a few MB, where the readers before these limits took gigabytes and minutes.
+200 MB, and the read at most 1 s (10 s for the large C3D file that is read, not refused). Both
+are bounds, not benchmarks: the refusals take a few milliseconds and a few MB, where the readers
+before these limits took gigabytes and minutes.
 """
 
 from __future__ import annotations
@@ -38,8 +39,15 @@ from gnome.io import RecordingError, read_recording
 MIB = 1 << 20
 
 #: Peak resident memory of the interpreter that reads a hostile file, and the time of the read.
+#: These bound resources, they are not speed targets: a bomb must be refused in under a second
+#: within 200 MB (the readers before the limits took gigabytes and minutes), and the refusals
+#: measured take about 10 ms, so a loaded machine stays far inside the bound.
 PEAK_RSS_LIMIT_MB = 200
 READ_SECONDS_LIMIT = 1.0
+#: The same kind of bound for the C3D file of 1.2 billion empty strings, which is read, not
+#: refused (about 0.2 s): looser, as it only has to tell a reader that skips the strings from one
+#: that builds an object per string (minutes).
+LARGE_READ_SECONDS_LIMIT = 10.0
 
 #: The child's address space is capped so that a regression fails with MemoryError instead of
 #: taking the machine's memory.
@@ -567,7 +575,7 @@ def test_a_parameter_section_of_empty_string_lists_costs_nothing(tmp_path):
     path.write_bytes(c3d_file(junk_parameters=19_000))
     outcome = read_in_child(path)
     assert outcome["error"] is None and outcome["shape"] == [4, 2, 3]
-    assert outcome["seconds"] < READ_SECONDS_LIMIT, outcome
+    assert outcome["seconds"] < LARGE_READ_SECONDS_LIMIT, outcome
     assert outcome["peak_mb"] < PEAK_RSS_LIMIT_MB, outcome
 
 

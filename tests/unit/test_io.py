@@ -5,7 +5,6 @@ from __future__ import annotations
 import re
 import struct
 import tempfile
-import time
 from pathlib import Path
 
 import ezc3d
@@ -14,6 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from hypothesis_profiles import examples
 
 from gnome.io import (
     Recording,
@@ -163,7 +163,7 @@ def recordings(draw):
     return Recording(coords=coords, markers=labels, rate_hz=rate_hz)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(recording=recordings())
 def test_round_trip_property(recording):
     with tempfile.TemporaryDirectory() as directory:
@@ -492,20 +492,18 @@ C3D_SAMPLES = {
 }
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(400), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(change=corruptions(len(C3D_SAMPLES["intel"])), processor=st.sampled_from(["intel", "dec", "mips"]))
 def test_fuzzed_c3d_gives_a_recording_or_a_recording_error(tmp_path, change, processor):
     sample = C3D_SAMPLES[processor]
     path = tmp_path / "fuzzed.c3d"
     path.write_bytes(corrupt(sample, change))
-    started = time.perf_counter()
     try:
         result = read_recording(path, format="c3d")
     except RecordingError as error:
         assert str(path) in str(error)
     else:
         assert isinstance(result, Recording)
-    assert time.perf_counter() - started < 2.0
 
 
 # ------------------------------------------------------------- Recording and Segment

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import examples
 
 from gnome import Model
 from gnome import model_file
@@ -27,8 +28,9 @@ from gnome.study import alignment_from_frames, fit_study_model, save_study_model
 REPO = Path(__file__).resolve().parents[2]
 SCHEMA = json.loads((REPO / "workflow" / "schemas" / "model.schema.json").read_text())
 VALIDATOR = jsonschema.Draft202012Validator(SCHEMA)
-# GNOME_FUZZ_EXAMPLES=5000 runs the mutation test at length; the default takes a few seconds.
-FUZZ_EXAMPLES = int(os.environ.get("GNOME_FUZZ_EXAMPLES", "100"))
+# GNOME_FUZZ_EXAMPLES=5000 runs the mutation test at length; otherwise the hypothesis profile
+# decides (tests/hypothesis_profiles.py).
+FUZZ_EXAMPLES = int(os.environ.get("GNOME_FUZZ_EXAMPLES", examples(100)))
 
 MARKERS = ["CHN", "LLIP", "ULIP", "LMC", "RMC"]
 REFERENCE_MARKERS = ["RTMP", "LTMP", "FHC"]

@@ -39,6 +39,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import pandas as pd
+from matplotlib import patheffects
 from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
@@ -54,6 +55,8 @@ __all__ = [
     "FRONTAL_TITLE",
     "MIDSAGITTAL_TITLE",
     "PROFILE_TITLE",
+    "PAPER_LABEL",
+    "PAPER_RELATIVE_VARIANCE",
     "MODEL_COLORS",
     "MODEL_LABELS",
     "MODEL_MARKERS",
@@ -73,6 +76,7 @@ __all__ = [
     "plot_marker_layout",
     "plot_relative_variance",
     "save_figure",
+    "significant",
 ]
 
 #: Model ids in the order they are drawn and listed in legends.
@@ -854,6 +858,59 @@ def _as_errors(value, n_markers: int, function: str) -> np.ndarray:
     return errors
 
 
+#: Directions (unit vectors) a label may take from its circle in the error map, with the text
+#: alignment that puts the label outside the circle, in order of preference.
+_CIRCLE_LABEL_DIRECTIONS = tuple(
+    (np.array(direction, dtype=float) / np.hypot(*direction), horizontal, vertical)
+    for direction, horizontal, vertical in (
+        ((1, 1), "left", "bottom"),
+        ((-1, 1), "right", "bottom"),
+        ((1, -1), "left", "top"),
+        ((-1, -1), "right", "top"),
+        ((0, 1), "center", "bottom"),
+        ((0, -1), "center", "top"),
+        ((1, 0), "left", "center"),
+        ((-1, 0), "right", "center"),
+    )
+)
+#: Gaps (points) between a circle's rim and its label: next to it first, a little further out where
+#: neighbours crowd every direction.
+_CIRCLE_LABEL_GAPS = (1.5, 6.0, 11.0)
+
+
+def _circle_label_placements(centres: np.ndarray, radii: np.ndarray, labelled: np.ndarray,
+                             texts: Sequence[str], fontsize: float, bounds) -> list:
+    """Greedy, deterministic placement of labels beside circles of different sizes.
+
+    centres : ndarray (n_markers, 2), every circle's centre in points; radii : ndarray (n_markers,)
+    in points; labelled : indices of the circles to label, with ``texts``; bounds : (x0, y0, x1, y1)
+    of the panel in points. Each label takes the candidate (direction, gap) whose box overlaps
+    the other circles, the labels already placed and the outside of the panel the least, the
+    first such in order of preference. Returns, per label, (offset in points, ha, va).
+    """
+    circles = [(x - r, y - r, x + r, y + r) for (x, y), r in zip(centres, radii)]
+    x0, y0, x1, y1 = bounds
+    placed = []
+    placements = []
+    for index, text in zip(labelled, texts):
+        best, best_cost = None, np.inf
+        for gap in _CIRCLE_LABEL_GAPS:
+            for direction, horizontal, vertical in _CIRCLE_LABEL_DIRECTIONS:
+                offset = direction * (radii[index] + gap)
+                box = _label_box(centres[index], text, fontsize, ((offset[0], offset[1]), horizontal, vertical))
+                area = (box[2] - box[0]) * (box[3] - box[1])
+                cost = sum(_overlap(box, circle) for number, circle in enumerate(circles) if number != index)
+                cost += 2.0 * sum(_overlap(box, other) for other in placed)
+                cost += 4.0 * (area - _overlap(box, (x0, y0, x1, y1)))
+                if cost < best_cost - 1e-9:
+                    best, best_cost = (box, (float(offset[0]), float(offset[1])), horizontal, vertical), cost
+            if best_cost <= 0:
+                break
+        placed.append(best[0])
+        placements.append(best[1:])
+    return placements
+
+
 def plot_marker_error_map(positions, errors, markers: Sequence[str], *, title: str) -> Figure:
     """Map of the reconstruction error of each marker, drawn at its mean position.
 
@@ -934,9 +991,10 @@ def plot_marker_error_map(positions, errors, markers: Sequence[str], *, title: s
     vertical_span = np.diff(vertical_limits)[0]
     panel_height = _panel_height(4.6, spans[0], vertical_span, planar)
     widths = [panel_height * span / vertical_span for span in spans]
-    points_per_mm = 0.85 * panel_height * 72.0 / vertical_span  # roughly, before the layout settles
     figure_width = max(sum(widths) + 2.4, _PLANAR_MIN_WIDTH + 0.8)
-    figure = Figure(figsize=(figure_width, panel_height + 1.0), layout="constrained")
+    # "compressed": the constrained layout for equal-aspect panels; the plain one let the x-axis
+    # labels run off the bottom of the canvas at 150 dpi.
+    figure = Figure(figsize=(figure_width, panel_height + 1.0), layout="compressed")
     grid = figure.add_gridspec(1, len(panels), width_ratios=widths)
     panel_axes = []
     scatter = None
@@ -958,27 +1016,6 @@ def plot_marker_error_map(positions, errors, markers: Sequence[str], *, title: s
             axes.scatter(positions[shown, horizontal], positions[shown, vertical], s=areas[shown],
                          c=errors[shown], cmap=_ERROR_COLORMAP, norm=norm, edgecolors="#333333",
                          linewidths=0.5, zorder=3.5, label="_near side on top")
-        labelled = np.flatnonzero(shown)
-        placements = _label_placements(
-            positions[labelled][:, list(view)] * points_per_mm,
-            [markers[i] for i in labelled],
-            _LABEL_SIZE - 1,
-            positions[~shown][:, list(view)] * points_per_mm,
-        )
-        for index, ((dx, dy), horizontal_alignment, vertical_alignment) in zip(labelled, placements):
-            # Push the label out to just beyond the circle's rim, in the chosen direction.
-            direction = np.array([dx, dy], dtype=float) / np.hypot(dx, dy)
-            axes.annotate(
-                markers[index],
-                (positions[index, horizontal], positions[index, vertical]),
-                xytext=tuple(direction * (radii[index] + 1.5)),
-                textcoords="offset points",
-                ha=horizontal_alignment,
-                va=vertical_alignment,
-                fontsize=_LABEL_SIZE - 1,
-                color="#111111",
-                zorder=4,
-            )
         axes.set_xlim(*horizontal_limits)
         axes.set_ylim(*vertical_limits)
         axes.set_aspect("equal", adjustable="box")
@@ -996,6 +1033,31 @@ def plot_marker_error_map(positions, errors, markers: Sequence[str], *, title: s
         f"largest {errors[worst]:.2f} mm at {markers[worst]}",
         fontsize=10,
     )
+    # Labels are placed once the layout has settled, against the circles as they are drawn (in
+    # points), so that no circle covers a marker's name.
+    figure.draw_without_rendering()
+    points_per_pixel = 72.0 / figure.dpi
+    for axes, (view, _, _, shown) in zip(panel_axes, panels):
+        centres = axes.transData.transform(positions[:, list(view)]) * points_per_pixel
+        labelled = np.flatnonzero(shown)
+        placements = _circle_label_placements(
+            centres, radii, labelled, [markers[i] for i in labelled], _LABEL_SIZE - 1,
+            np.array(axes.bbox.extents) * points_per_pixel,
+        )
+        for index, (offset, horizontal_alignment, vertical_alignment) in zip(labelled, placements):
+            axes.annotate(
+                markers[index],
+                (positions[index, view[0]], positions[index, view[1]]),
+                xytext=offset,
+                textcoords="offset points",
+                ha=horizontal_alignment,
+                va=vertical_alignment,
+                fontsize=_LABEL_SIZE - 1,
+                color="#111111",
+                zorder=4,
+                # A white halo keeps the name readable where it crosses a mesh line or a rim.
+                path_effects=[patheffects.withStroke(linewidth=2.0, foreground="white")],
+            )
     return figure
 
 
@@ -1035,6 +1097,11 @@ def _line_per_model(axes, table: pd.DataFrame, column: str, scale: float) -> Non
 def plot_cumulative_variance(metrics: pd.DataFrame) -> Figure:
     """Cumulative variance explained against the number of components, one line per model (Fig. 4).
 
+    The paper's claims about Figure 4 compare the models with plain PCA at each number of
+    components, by differences of a few tenths of a percentage point that the cumulative curves
+    cannot show. A second panel below therefore draws each model's difference from plain PCA
+    (``plain-linear``) in percentage points, with plain PCA itself as the zero line.
+
     Parameters
     ----------
     metrics : DataFrame
@@ -1044,19 +1111,55 @@ def plot_cumulative_variance(metrics: pd.DataFrame) -> Figure:
     Returns
     -------
     Figure
-        One Line2D per model, labelled with its display label, y = 100 x variance_explained in
-        component order.
+        ``figure.axes[0]``: one Line2D per model, labelled with its display label, y = 100 x
+        variance_explained in component order. ``figure.axes[1]`` (only when ``plain-linear`` is
+        in ``metrics``): one Line2D per other model, labelled with its display label, at the
+        components it shares with plain PCA, y = 100 x (variance_explained of the model - that of
+        plain PCA), in percentage points; and a dashed zero line labelled "_plain PCA".
     """
     function = "plot_cumulative_variance"
     table = _metrics_table(metrics, ["variance_explained"], function)
     _check_fraction(table["variance_explained"].to_numpy(), "variance_explained", function)
-    figure, axes = _model_figure()
+    baseline_model = "plain-linear"
+    others = [model for model in ordered_models(table["model"]) if model != baseline_model]
+    with_difference = baseline_model in set(table["model"]) and bool(others)
+    figure = Figure(figsize=(6.4, 6.2 if with_difference else 4.0), layout="constrained")
+    if with_difference:
+        axes, difference = figure.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    else:
+        axes, difference = figure.add_subplot(), None
+    for panel in (axes, difference):
+        if panel is not None:
+            panel.grid(True, axis="y", color="#E5E5E5", linewidth=0.6, zorder=0)
+            panel.set_axisbelow(True)
     _line_per_model(axes, table, "variance_explained", 100.0)
     axes.set_ylabel("cumulative variance explained (%)")
     low = np.nanmin(100.0 * table["variance_explained"].to_numpy())
     axes.set_ylim(max(0.0, np.floor(low / 10.0) * 10.0 - 5.0), 101.0)
     axes.axhline(100.0, color="#999999", linewidth=0.6, linestyle=":", zorder=1)
     axes.set_title("Cumulative variance explained")
+    if difference is not None:
+        axes.tick_params(labelbottom=True)  # each panel readable on its own
+        baseline = table[table["model"] == baseline_model].set_index("components")["variance_explained"]
+        colors, markers = model_colors(table["model"]), _model_markers(ordered_models(table["model"]))
+        difference.axhline(0.0, color=colors[baseline_model], linestyle="--", linewidth=1.2, zorder=1,
+                           label=f"_{_model_label(baseline_model)}")
+        for model in others:
+            rows = table[table["model"] == model].set_index("components")["variance_explained"]
+            shared = [component for component in rows.index if component in baseline.index]
+            difference.plot(
+                shared,
+                100.0 * (rows[shared].to_numpy() - baseline[shared].to_numpy()),
+                color=colors[model],
+                marker=markers[model],
+                markersize=5,
+                linewidth=1.6,
+                label=_model_label(model),
+            )
+        difference.set_xticks(np.unique(table["components"]))
+        difference.set_xlabel("number of components")
+        difference.set_ylabel(f"difference from {_model_label(baseline_model)}\n(percentage points)")
+        difference.set_title(f"Difference from {_model_label(baseline_model)} (dashed line)", fontsize=10)
     return figure
 
 
@@ -1104,6 +1207,22 @@ def plot_marker_error(metrics: pd.DataFrame, *, noise_floor_mm: float | None = N
     return figure
 
 
+def significant(value: float, digits: int = 3) -> str:
+    """``value`` written with ``digits`` significant digits, trailing zeros kept, never in
+    scientific notation: 0.7342 -> "0.734", 1.0 -> "1.00", 12.345 -> "12.3", 0 -> "0.00"."""
+    value = float(value)
+    if not np.isfinite(value):
+        return ""
+    if value == 0:
+        return f"{0.0:.{digits - 1}f}"
+    decimals = max(digits - 1 - int(np.floor(np.log10(abs(value)))), 0)
+    # Rounding may carry into a new leading digit (9.996 -> 10.0): count the digits again.
+    rounded = round(value, decimals)
+    if rounded != 0:
+        decimals = max(digits - 1 - int(np.floor(np.log10(abs(rounded)))), 0)
+    return f"{value:.{decimals}f}"
+
+
 def _grouped_bars(axes, table: pd.DataFrame, column: str, groups: Sequence[int], scale: float,
                   *, value_labels: bool) -> None:
     models = ordered_models(table["model"])
@@ -1124,7 +1243,10 @@ def _grouped_bars(axes, table: pd.DataFrame, column: str, groups: Sequence[int],
             zorder=2,
         )
         if value_labels:
-            axes.bar_label(container, fmt="%.1f", fontsize=7, padding=2)
+            # Three significant digits: the paper's Figure 5 compares components of a few tenths
+            # of a percent, which one decimal would round together.
+            axes.bar_label(container, labels=[significant(height) for height in heights], fontsize=7,
+                           padding=2, rotation=90)
     axes.set_xticks(positions, [str(group) for group in groups])
     axes.set_xlim(-0.6, len(groups) - 0.4)
 
@@ -1145,7 +1267,8 @@ def plot_component_variance(metrics: pd.DataFrame, components: Sequence[int] = (
     -------
     Figure
         One BarContainer per model in ``figure.axes[0].containers``, labelled with its display
-        label, heights = 100 x component_variance in the order of ``components``.
+        label, heights = 100 x component_variance in the order of ``components``; above each bar
+        its height as text with three significant digits (:func:`significant`), e.g. "0.734".
     """
     function = "plot_component_variance"
     table = _metrics_table(metrics, ["component_variance"], function)
@@ -1162,19 +1285,29 @@ def plot_component_variance(metrics: pd.DataFrame, components: Sequence[int] = (
             f"{function}: components {missing} are not in metrics "
             f"(it has components {sorted(set(table['components']))})"
         )
-    figure, axes = _model_figure(width=max(4.5, 1.6 + 1.5 * len(components)), height=4.0)
+    figure, axes = _model_figure(width=max(5.5, 2.6 + 1.5 * len(components)), height=4.0)
     _grouped_bars(axes, table, "component_variance", components, 100.0, value_labels=True)
     axes.set_xlabel("component")
-    axes.set_ylabel("variance of the component (% of original variance)")
-    axes.set_ylim(0.0, axes.get_ylim()[1] * 1.08)
-    axes.legend(title="model", fontsize=8, title_fontsize=8)
+    axes.set_ylabel("variance of the component\n(% of original variance)")
+    # Room above the tallest bar for its upright value label.
+    axes.set_ylim(0.0, axes.get_ylim()[1] * 1.22)
+    axes.legend(title="model", fontsize=8, title_fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     names = [str(component) for component in components]
     joined = names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
     axes.set_title(f"Variance of component{'s' if len(names) > 1 else ''} {joined}")
     return figure
 
 
-def plot_relative_variance(metrics: pd.DataFrame) -> Figure:
+#: The paper's Figure 6, read off approximately (Section 5: "nearly 60 %" for each of the first two
+#: components, "about 34 %" for the third, "about 25 %" for the others): relative variance of
+#: plain PCA per component, as fractions.
+PAPER_RELATIVE_VARIANCE: dict[int, float] = {1: 0.60, 2: 0.60, 3: 0.34, 4: 0.25, 5: 0.25, 6: 0.25}
+#: Legend label of the paper's values in Figure 6.
+PAPER_LABEL = "paper, PCA (approx.)"
+
+
+def plot_relative_variance(metrics: pd.DataFrame, *,
+                           paper: dict[int, float] | None = PAPER_RELATIVE_VARIANCE) -> Figure:
     """Share of the remaining variance each component explains, grouped bars (Fig. 6).
 
     Parameters
@@ -1182,27 +1315,50 @@ def plot_relative_variance(metrics: pd.DataFrame) -> Figure:
     metrics : DataFrame
         Columns ``model``, ``components`` and ``relative_variance``: the fraction (0..1) of the
         variance left by the previous components that this component explains.
+    paper : dict of int to float, optional
+        Values to mark for comparison, component number to fraction (0..1); by default the
+        paper's approximate values for plain PCA (:data:`PAPER_RELATIVE_VARIANCE`). Components
+        not in ``metrics`` are left out; None marks nothing.
 
     Returns
     -------
     Figure
         One BarContainer per model, labelled with its display label, heights = 100 x
-        relative_variance for components 1..K (NaN where a model lacks a component), and a
-        dashed horizontal line at 50 %.
+        relative_variance for components 1..K (NaN where a model lacks a component), a dashed
+        horizontal line at 50 %, and one Line2D labelled :data:`PAPER_LABEL` (markers only) with
+        x = the bar group positions (component - 1) and y = 100 x ``paper`` at those components.
     """
     function = "plot_relative_variance"
     table = _metrics_table(metrics, ["relative_variance"], function)
     _check_fraction(table["relative_variance"].to_numpy(), "relative_variance", function)
     groups = sorted(set(table["components"]))
     n_bars = len(groups) * len(set(table["model"]))
-    figure, axes = _model_figure(width=float(np.clip(1.5 + 0.18 * n_bars, 6.4, 12.0)))
+    figure, axes = _model_figure(width=float(np.clip(3.0 + 0.18 * n_bars, 7.4, 13.0)))
     _grouped_bars(axes, table, "relative_variance", groups, 100.0, value_labels=False)
     axes.axhline(50.0, color="#444444", linestyle="--", linewidth=1.0, zorder=3, label="half of the remaining")
-    axes.legend(title="model", fontsize=8, title_fontsize=8)
+    if paper is not None:
+        try:
+            marks = {int(component): float(value) for component, value in dict(paper).items()}
+        except (TypeError, ValueError):
+            raise ValueError(f"{function}: paper must map component numbers to fractions 0..1, got {paper!r}") from None
+        values = np.array(list(marks.values()))
+        if not np.all(np.isfinite(values)) or np.any(values < 0) or np.any(values > 1 + _FRACTION_TOLERANCE):
+            raise ValueError(f"{function}: paper must map component numbers to fractions 0..1, got {paper!r}")
+        shown = [component for component in groups if component in marks]
+        # A black bar across the whole group, so it reads against every model's bar.
+        axes.plot([groups.index(component) for component in shown], [100.0 * marks[c] for c in shown],
+                  linestyle="none", marker="_", markersize=40, markeredgewidth=2.2, color="#111111",
+                  zorder=4, label=PAPER_LABEL)
+    handles, labels = axes.get_legend_handles_labels()
+    # The paper's wide bar marker would overflow the legend: list it as a short black line.
+    handles = [Line2D([], [], color="#111111", linewidth=2.2) if label == PAPER_LABEL else handle
+               for handle, label in zip(handles, labels)]
+    axes.legend(handles, labels, title="model", fontsize=8, title_fontsize=8, loc="upper left",
+                bbox_to_anchor=(1.01, 1.0))
     axes.set_xlabel("component")
     axes.set_ylabel("share of the remaining variance (%)")
     axes.set_ylim(0.0, 100.0)
-    axes.set_title("Variance explained relative to the variance left by previous components")
+    axes.set_title("Variance each component explains, as a share of the variance\nleft by the previous components")
     return figure
 
 

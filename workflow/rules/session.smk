@@ -6,6 +6,11 @@
 check_session_at_start()
 
 
+# A quick read beside Snakemake, like the other checks: no cluster submission for it.
+localrules:
+    check_session,
+
+
 rule check_session:
     input:
         unpack(intervals_input),
