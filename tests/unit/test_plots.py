@@ -11,9 +11,11 @@ import weakref
 
 import matplotlib.artist
 import matplotlib.colors
+import matplotlib.text
 import numpy as np
 import pandas as pd
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from gnome import plots
 from samples import FACE, FACE_MARKERS as MARKERS
@@ -725,3 +727,185 @@ def test_alignment_residual_refuses_missing_columns_and_bad_threshold():
         plots.plot_alignment_residual(residual_input(), threshold_mm=-1.0)
     with pytest.raises(ValueError, match="plot_alignment_residual: residual has more than one row"):
         plots.plot_alignment_residual(pd.concat([residual_input(), residual_input().iloc[:1]]))
+
+
+# --------------------------------------------------------------------------------------------
+# The paper's figures as a reviewer reads them: the numbers they show, nothing cut off
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [(0.7342, "0.734"), (1.0, "1.00"), (12.345, "12.3"), (123.4, "123"), (9.996, "10.0"),
+     (0.000123456, "0.000123"), (0.0, "0.00"), (-0.04567, "-0.0457")],
+)
+def test_significant_keeps_three_digits_and_trailing_zeros(value, text):
+    assert plots.significant(value) == text
+
+
+def test_component_variance_bar_labels_are_the_heights_at_three_significant_digits():
+    metrics = metrics_table()
+    axes = plots.plot_component_variance(metrics).axes[0]
+    shown = [text.get_text() for text in axes.texts]
+    wanted = [plots.significant(100 * value)
+              for model in plots.MODEL_ORDER for value in expected(metrics, model, "component_variance")[[4, 5]]]
+    assert shown == wanted
+    # Three significant digits, trailing zeros kept ("2.60", not "2.6").
+    first = 100 * expected(metrics, "plain-linear", "component_variance")[4]
+    assert shown[0] == plots.significant(first) and len(shown[0].replace(".", "").lstrip("0")) == 3
+
+
+def test_cumulative_variance_has_a_panel_of_differences_from_pca_in_points():
+    metrics = metrics_table()
+    figure = plots.plot_cumulative_variance(metrics)
+    assert len(figure.axes) == 2
+    difference = figure.axes[1]
+    lines = lines_by_label(difference)
+    assert list(lines) == [plots.MODEL_LABELS[model] for model in plots.MODEL_ORDER[1:]]
+    pca = expected(metrics, "plain-linear", "variance_explained")
+    for model in plots.MODEL_ORDER[1:]:
+        line = lines[plots.MODEL_LABELS[model]]
+        np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 7))
+        np.testing.assert_allclose(line.get_ydata(), 100 * (expected(metrics, model, "variance_explained") - pca),
+                                   atol=ATOL)
+    zero = [line for line in difference.get_lines() if line.get_label() == "_PCA"]
+    assert len(zero) == 1 and np.allclose(zero[0].get_ydata(), 0.0) and zero[0].get_linestyle() == "--"
+    assert "percentage points" in difference.get_ylabel()
+    assert "PCA" in difference.get_title()
+
+
+def test_cumulative_variance_differences_use_only_components_pca_has():
+    metrics = metrics_table()
+    metrics = metrics[~((metrics["model"] == "plain-linear") & (metrics["components"] == 6))]
+    line = lines_by_label(plots.plot_cumulative_variance(metrics).axes[1])["gnoME"]
+    np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 6))
+
+
+def test_cumulative_variance_without_pca_has_no_difference_panel():
+    figure = plots.plot_cumulative_variance(metrics_table(models=("guided-linear", "guided-cubic")))
+    assert len(figure.axes) == 1
+
+
+def test_relative_variance_marks_the_papers_values():
+    metrics = metrics_table()
+    axes = plots.plot_relative_variance(metrics).axes[0]
+    paper = lines_by_label(axes)[plots.PAPER_LABEL]
+    # Figure 6 of the paper: about 60, 60, 34, 25, 25 and 25 % for components 1 to 6.
+    np.testing.assert_allclose(paper.get_ydata(), [60.0, 60.0, 34.0, 25.0, 25.0, 25.0], atol=ATOL)
+    np.testing.assert_array_equal(paper.get_xdata(), np.arange(6))
+    assert paper.get_linestyle() == "None"
+    assert plots.PAPER_LABEL in [text.get_text() for text in axes.get_legend().get_texts()]
+
+
+def test_relative_variance_marks_only_components_in_the_metrics_and_none_on_request():
+    metrics = metrics_table(n_components=3)
+    paper = lines_by_label(plots.plot_relative_variance(metrics).axes[0])[plots.PAPER_LABEL]
+    np.testing.assert_allclose(paper.get_ydata(), [60.0, 60.0, 34.0], atol=ATOL)
+    assert plots.PAPER_LABEL not in lines_by_label(plots.plot_relative_variance(metrics, paper=None).axes[0])
+    with pytest.raises(ValueError, match="plot_relative_variance: paper must map component numbers to fractions"):
+        plots.plot_relative_variance(metrics, paper={1: 60.0})
+    with pytest.raises(ValueError, match="plot_relative_variance: paper must map component numbers to fractions"):
+        plots.plot_relative_variance(metrics, paper={"first": 0.6})
+
+
+def _simulated_face():
+    from gnome import synth
+
+    names = list(synth.NEUTRAL_FACE)
+    positions = np.array([synth.NEUTRAL_FACE[name] for name in names], dtype=float)
+    # Lips and mouth corners worst, as in the simulated speaker's maps: the largest circles crowd there.
+    errors = np.array([1.3 if name[:2] in ("UL", "LL") or name.endswith("MC") else 0.2 for name in names])
+    return positions, errors, names
+
+
+@pytest.mark.parametrize("sample", ["small face", "simulated face"])
+def test_marker_error_map_labels_are_clear_of_every_other_circle(sample):
+    positions, errors, names = (FACE, MARKER_ERRORS, MARKERS) if sample == "small face" else _simulated_face()
+    figure = plots.plot_marker_error_map(positions, errors, names, title="t")
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    for axes in figure.axes[:-1]:
+        scatter = error_scatter(axes)
+        centres = axes.transData.transform(scatter.get_offsets())
+        radii = np.sqrt(scatter.get_sizes() / np.pi) * figure.dpi / 72.0  # pixels
+        for text in axes.texts:
+            box = text.get_window_extent(renderer)
+            own = names.index(text.get_text())
+            # Distance from each circle's centre to the label's box; a circle overlaps the box
+            # when that distance is less than its radius.
+            nearest = np.column_stack([np.clip(centres[:, 0], box.x0, box.x1), np.clip(centres[:, 1], box.y0, box.y1)])
+            distance = np.linalg.norm(nearest - centres, axis=1)
+            covering = [names[i] for i in np.flatnonzero(distance < radii - 0.5) if i != own]
+            assert covering == [], f"{axes.get_title()}: label {text.get_text()} under {covering}"
+            assert distance[own] >= radii[own] - 0.5, f"{text.get_text()} under its own circle"
+    assert {"RMC", "LLL"} <= {text.get_text() for text in figure.axes[0].texts} or sample == "small face"
+
+
+def _figures_the_workflow_draws():
+    metrics = metrics_table()
+    neutral, extremes, triangles = extremes_input()
+    neutral_2d, extremes_2d, triangles_2d = extremes_input_2d()
+    positions, errors, names = _simulated_face()
+    sweep = pd.DataFrame(
+        [dict(alignment="kabsch", guide_set=guide_set, degree=3, components=k, variance_explained=0.5 + 0.07 * k,
+              mean_marker_error_mm=2.0 - 0.2 * k) for guide_set in ("paper", "lips first") for k in range(1, 7)]
+    )
+    return {
+        "fig1 marker layout": lambda: plots.plot_marker_layout(FACE, MARKERS, REFERENCE),
+        "fig1 marker layout 2-D": lambda: plots.plot_marker_layout(EMA_POSITIONS, EMA_MARKERS, ["UI"]),
+        "fig3 extremes": lambda: plots.plot_extremes(neutral, extremes, triangles, title="gnoME: extremes"),
+        "fig3 extremes 2-D": lambda: plots.plot_extremes(neutral_2d, extremes_2d, triangles_2d, title="EMA"),
+        "fig4 variance explained": lambda: plots.plot_cumulative_variance(metrics),
+        "fig5 component variance": lambda: plots.plot_component_variance(metrics),
+        "fig6 relative variance": lambda: plots.plot_relative_variance(metrics),
+        "fig7 marker error": lambda: plots.plot_marker_error(metrics, noise_floor_mm=0.3),
+        "availability": lambda: plots.plot_availability(availability_input(), ["NOS", "ULC"], ["u1", "u2"]),
+        "alignment residual": lambda: plots.plot_alignment_residual(residual_input(), threshold_mm=0.2),
+        "marker error map": lambda: plots.plot_marker_error_map(
+            positions, errors, names, title="guided-cubic: mean error per marker, 6 components"),
+        "marker error map small": lambda: plots.plot_marker_error_map(FACE, MARKER_ERRORS, MARKERS, title="t"),
+        "marker error map 2-D": lambda: plots.plot_marker_error_map(EMA_POSITIONS, MARKER_ERRORS, EMA_MARKERS,
+                                                                     title="EMA"),
+        "sweep": lambda: plots.plot_sweep(sweep, by="guide_set", fixed={"alignment": "kabsch", "degree": 3}),
+    }
+
+
+def texts_beyond_the_canvas(figure, dpi: float) -> list[str]:
+    """Every text drawn by ``figure`` at ``dpi`` whose tight box leaves the canvas.
+
+    Tick labels are taken through their axis' tight box, which counts only the ticks drawn
+    (matplotlib keeps text artists for ticks outside the view limits that are never drawn).
+    """
+    canvas = FigureCanvasAgg(figure)
+    figure.set_dpi(dpi)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    bounds = figure.bbox
+    boxes, tick_labels = [], set()
+    for axes in figure.axes:
+        for name, axis in (("x axis", axes.xaxis), ("y axis", axes.yaxis)):
+            tick_labels.update(axis.get_ticklabels(which="both"))
+            boxes.append((f"{name} of '{axes.get_title()}'", axis.get_tightbbox(renderer)))
+    for text in figure.findobj(matplotlib.text.Text):
+        if text not in tick_labels and text.get_visible() and text.get_text().strip():
+            boxes.append((repr(text.get_text()), text.get_window_extent(renderer)))
+    return [
+        f"{name}: {np.round(box.extents).tolist()} beyond {np.round(bounds.extents).tolist()}"
+        for name, box in boxes
+        if box is not None and (box.x0 < bounds.x0 - 0.5 or box.y0 < bounds.y0 - 0.5
+                                or box.x1 > bounds.x1 + 0.5 or box.y1 > bounds.y1 + 0.5)
+    ]
+
+
+@pytest.mark.parametrize("dpi", [100, 150], ids=["screen", "saved PNG"])
+@pytest.mark.parametrize("name", list(_figures_the_workflow_draws()))
+def test_no_text_of_any_figure_extends_beyond_the_canvas(name, dpi):
+    figure = _figures_the_workflow_draws()[name]()
+    assert texts_beyond_the_canvas(figure, dpi) == []
+
+
+def test_the_canvas_check_finds_a_clipped_title():
+    figure = plots.plot_marker_error(metrics_table())
+    figure.axes[0].set_title("a title far too long for the figure " * 4)
+    assert any("a title far too long" in problem for problem in texts_beyond_the_canvas(figure, 150))

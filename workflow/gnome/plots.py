@@ -483,6 +483,9 @@ _AXIS_LABELS = AXIS_LABELS_3D
 _MIDSAGITTAL = (0, 1)
 _MIDSAGITTAL_TITLE = MIDSAGITTAL_TITLE
 _PLANAR_AXIS_LABELS = AXIS_LABELS_2D
+#: Smallest width (inches) given to a panel of a marker figure, so its title ("profile, from the
+#: speaker's left") stays on the canvas however narrow the face is in that view.
+_MIN_TITLED_PANEL_WIDTH = 2.4
 #: Smallest figure width (inches) of a one-panel 2-D figure, so the legend below it fits.
 _PLANAR_MIN_WIDTH = 4.2
 #: Widest 2-D panel (inches): a midsagittal plane is much wider than tall, so with equal aspect
@@ -644,7 +647,8 @@ def plot_marker_layout(positions, markers: Sequence[str], reference_markers: Ite
     spans = [np.diff(horizontal_limits)[0] for _, _, horizontal_limits, _ in panels]
     vertical_span = np.diff(vertical_limits)[0]
     panel_height = _panel_height(4.6, spans[0], vertical_span, planar)
-    widths = [panel_height * span / vertical_span for span in spans]
+    # A narrow profile still gets room for its title: the equal-aspect panel centres in its cell.
+    widths = [max(panel_height * span / vertical_span, _MIN_TITLED_PANEL_WIDTH) for span in spans]
     points_per_mm = 0.85 * panel_height * 72.0 / vertical_span  # roughly, before the layout settles
     figure_width = sum(widths) + 1.6
     if planar:
