@@ -105,7 +105,7 @@ def test_the_recordings_table_says_what_each_file_holds_and_serves_the_next_star
     assert table["markers"].map(json.loads).map(len).eq(30).all()
     assert not (directory / "results/clean").exists()
     # At the next start the markers come from the table (current: newer than the files, same reading).
-    table["markers"] = table["markers"].str.replace(" CHN ", " ", regex=False)
+    table["markers"] = table["markers"].map(lambda cell: json.dumps([m for m in json.loads(cell) if m != "CHN"]))
     table.to_csv(directory / "results/session/recordings.csv", index=False)
     done = snakemake(directory, "-n")
     assert done.returncode != 0
