@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from gnome.audit import markdown_text
 from oracle import naive_metrics
 from samples import REDUCED_CORPUS
 
@@ -164,9 +165,11 @@ def test_the_audit_notebook_ran_and_traces_the_inputs(run):
     html = (run / "results/audit/audit.html").read_text()
     recording = run / "results/corpus/recordings/a-d-a.c3d"
     checksum = hashlib.sha256(recording.read_bytes()).hexdigest()
-    for page in (text, html):
+    # The notebook holds each file name as escaped Markdown; the page shows it as written.
+    metrics = "results/evaluation/metrics.csv"
+    for page, shown in ((text, markdown_text(metrics)), (html, metrics)):
         assert "results/corpus/recordings/a-d-a.c3d" in page and checksum in page
-        assert "From `results/evaluation/metrics.csv`" in page or "results/evaluation/metrics.csv</code>" in page
+        assert f"<code>{shown}</code>" in page
         assert "jaw_open" in page  # the ground truth section
     assert str(run) not in text and "<script src=" not in html
     inputs = pd.read_csv(run / "results/audit/inputs.csv").set_index("file")
@@ -242,7 +245,11 @@ def test_an_explorer_page_per_model_embeds_its_model_and_the_encoded_utterances(
         for t in trajectories:
             rows = np.flatnonzero(frames["utterance"] == t["name"])
             assert t["frame"] == frames["frame"][rows].tolist()
-            np.testing.assert_array_equal(t["scores"], model.transform(frames["coords"][rows].reshape(rows.size, -1)))
+            # The workflow's jobs run OpenBLAS with one fixed kernel set, this process with the
+            # machine's default, so the last digits may differ (docs/reproducibility.md).
+            np.testing.assert_allclose(
+                t["scores"], model.transform(frames["coords"][rows].reshape(rows.size, -1)), rtol=0, atol=1e-9
+            )
         assert "http://" not in page and "https://" not in page  # nothing to fetch
     report = (run / "results/report.html").read_text(errors="replace")
     assert "results/explorer/guided-cubic.html" in report
