@@ -165,9 +165,9 @@ def test_the_audit_notebook_ran_and_traces_the_inputs(run):
     html = (run / "results/audit/audit.html").read_text()
     recording = run / "results/corpus/recordings/a-d-a.c3d"
     checksum = hashlib.sha256(recording.read_bytes()).hexdigest()
-    # The notebook holds each file name as escaped Markdown; the page shows it as written.
+    # The notebook (JSON text) holds each file name as escaped Markdown; the page shows it as written.
     metrics = "results/evaluation/metrics.csv"
-    for page, shown in ((text, markdown_text(metrics)), (html, metrics)):
+    for page, shown in ((text, json.dumps(markdown_text(metrics))[1:-1]), (html, metrics)):
         assert "results/corpus/recordings/a-d-a.c3d" in page and checksum in page
         assert f"<code>{shown}</code>" in page
         assert "jaw_open" in page  # the ground truth section
