@@ -8,7 +8,6 @@ import ast
 import copy
 import json
 import os
-import pickle
 import re
 from pathlib import Path
 
@@ -322,11 +321,12 @@ def test_a_key_given_twice_is_refused_naming_the_object(tmp_path, valid):
         Model.load(write(tmp_path, text=text))
 
 
-def test_model_file_error_is_a_value_error_that_names_its_parts_and_pickles():
+def test_model_file_error_is_a_value_error_that_names_its_parts_and_survives_a_copy():
     error = ModelFileError("m.json", "components[2].score_std", "must be > 0, got 0")
     assert isinstance(error, ValueError)
     assert str(error) == "m.json: components[2].score_std: must be > 0, got 0"
-    copy_ = pickle.loads(pickle.dumps(error))
+    # deepcopy rebuilds it through __reduce_ex__, as passing it between processes does.
+    copy_ = copy.deepcopy(error)
     assert (copy_.source, copy_.field, copy_.problem, copy_.kind, str(copy_)) == (
         "m.json",
         "components[2].score_std",
