@@ -249,6 +249,19 @@ def alignment_from_frames(frames):
     }
 
 
+def read_configured_session(paths, reading, *, intervals=None, axes=None):
+    """:func:`read_session` with the workflow's reading options.
+
+    reading : dict with ``format``, ``options`` and ``segments`` (config's corpus section)
+    intervals : the intervals CSV as the rule has it as an input, in place of the config's
+        path (None when the session is not cut by intervals)
+    """
+    segments = reading["segments"]
+    if intervals is not None:
+        segments = {**segments, "intervals": intervals}
+    return read_session(paths, format=reading["format"], options=reading["options"], segments=segments, axes=axes)
+
+
 def read_session(paths, *, format=None, options=None, segments=None, axes=None):
     """Read the recordings of one session as utterances, in the anatomical frame.
 

@@ -17,18 +17,14 @@ import json
 
 from gnome.config import check_recordings, markers_from_cell, recordings_table
 from gnome.files import log_to, write_csv, write_text
-from gnome.study import read_session
+from gnome.study import read_configured_session
 
 log = log_to(snakemake.log[0])
 reading = snakemake.params.reading
-segments = reading["segments"]
-if "intervals" in snakemake.input.keys():
-    segments = {**segments, "intervals": snakemake.input.intervals}
-recordings = read_session(
+recordings = read_configured_session(
     snakemake.input.recordings,
-    format=reading["format"],
-    options=reading["options"],
-    segments=segments,
+    reading,
+    intervals=snakemake.input.get("intervals"),
     axes=snakemake.params.axes,
 )
 table = recordings_table(recordings)

@@ -19,18 +19,14 @@ from gnome.axes import axes_to_array, session_axes
 from gnome.clean import clean_session
 from gnome.files import log_to, save_frames, write_csv
 from gnome.lowpass import describe_lowpass
-from gnome.study import read_session
+from gnome.study import read_configured_session
 
 log = log_to(snakemake.log[0])
 reading = snakemake.params.reading
-segments = reading["segments"]
-if "intervals" in snakemake.input.keys():
-    segments = {**segments, "intervals": snakemake.input.intervals}
-recordings = read_session(
+recordings = read_configured_session(
     snakemake.input.recordings,
-    format=reading["format"],
-    options=reading["options"],
-    segments=segments,
+    reading,
+    intervals=snakemake.input.get("intervals"),
     axes=snakemake.params.axes,
 )
 axes = session_axes(
