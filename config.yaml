@@ -20,6 +20,9 @@ simulation:
   reliable_consonants: [d, g, j, l, p, r, sh, v, z]
   noise_mm: 0.15
   rate_hz: 100.0
+  # "easy": the articulatory model plus white noise; "calibrated": shaped like the paper's
+  # data (docs/simulated-speaker.md).
+  speaker: easy
 
 cleaning:
   # Gaps of up to this many frames are filled by interpolation ("cubic" or "pchip").

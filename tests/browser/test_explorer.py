@@ -92,8 +92,9 @@ def pages(tmp_path_factory):
     from gnome.clean import clean_session
     from gnome.explorer import build_explorer
     from gnome.files import write_text
+    from gnome.frames import Frames
     from gnome.io import read_c3d
-    from gnome.study import fit_study_model
+    from gnome.specs import fit_study_model
     from gnome.synth import simulate_corpus, write_corpus
 
     folder = tmp_path_factory.mktemp("explorer")
@@ -114,13 +115,13 @@ def pages(tmp_path_factory):
         n_dims = coords.shape[2]
         model_path = folder / f"{name}.json"
         model.save(model_path, markers=session.markers, n_dims=n_dims, guide_axes=axes, extra={"model": name})
-        frames = {
-            "coords": coords,
-            "markers": np.array(session.markers),
-            "utterance": np.asarray(session.utterance),
-            "frame": np.asarray(session.frame),
-            "rate_hz": np.float64(session.rate_hz),
-        }
+        frames = Frames(
+            coords=coords,
+            markers=session.markers,
+            utterance=session.utterance,
+            frame=session.frame,
+            rate_hz=session.rate_hz,
+        )
         page = folder / f"{name}.html"
         write_text(build_explorer(model_path, frames), page)
         built[name] = {"page": page, "model": Model.load(model_path), "frames": frames, "n_dims": n_dims}
@@ -237,9 +238,9 @@ def test_the_decoder_continues_linearly_beyond_the_training_range_as_python_does
 def expected_trajectory(page, utterance):
     """``Model.transform`` of an utterance's aligned frames, in the order of their frame numbers."""
     frames = page["frames"]
-    rows = np.flatnonzero(frames["utterance"] == utterance)
-    rows = rows[np.argsort(frames["frame"][rows], kind="stable")]
-    return frames["frame"][rows], page["model"].transform(frames["coords"][rows].reshape(rows.size, -1))
+    rows = np.flatnonzero(frames.utterance == utterance)
+    rows = rows[np.argsort(frames.frame[rows], kind="stable")]
+    return frames.frame[rows], page["model"].transform(frames.coords[rows].reshape(rows.size, -1))
 
 
 def test_play_animates_the_encoded_trajectory_of_the_chosen_utterance(driver, pages):
@@ -249,7 +250,7 @@ def test_play_animates_the_encoded_trajectory_of_the_chosen_utterance(driver, pa
     page = open_page(driver, pages["guided-cubic"])
     model = page["model"]
     names = driver.execute_script("return window.gnomeExplorer.utterances()")
-    assert names == list(dict.fromkeys(page["frames"]["utterance"].tolist()))
+    assert names == list(dict.fromkeys(page["frames"].utterance.tolist()))
     utterance = names[1]
     Select(driver.find_element(By.ID, "utterance")).select_by_index(1)
     numbers, trajectory = expected_trajectory(page, utterance)

@@ -64,6 +64,10 @@ def hostile_config(directory):
     if not config["guide_candidates"]:
         del config["guide_candidates"]
     config["sweep"] = {"guide_sets": [], "degrees": [], "alignments": []}
+    # Three components hold both hostile component names; fewer animations to make.
+    config["n_components"] = 3
+    config["claims"]["components"] = 3
+    config["figures"]["extreme_components"] = 2
     config["figures"] = {k: v for k, v in config.get("figures", {}).items() if k != "mesh_triangles"}
     return config
 

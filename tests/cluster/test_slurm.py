@@ -30,16 +30,18 @@ from slurm_cluster import (  # noqa: E402
     rule_groups,
     submissions,
 )
-from samples import REDUCED_CORPUS, unavailable  # noqa: E402
+from samples import unavailable  # noqa: E402
+from trimmed import TRIMMED  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 PROFILE = "workflow/profiles/slurm"
 # The README's command for the cluster, run in the project folder.
 CLUSTER_COMMAND = ["--executor", "slurm", "--workflow-profile", PROFILE, "sweep"]
 LOCAL_COMMAND = ["--workflow-profile", "workflow/profiles/default", "sweep"]
-# The workflow tests' reduced corpus (8 reliable VCVs, 2 that cleaning drops) and reduced sweep.
+# The workflow tests' trimmed study (6 reliable VCVs, 2 that cleaning drops, three components)
+# and a reduced sweep.
 REDUCED = {
-    "simulation": REDUCED_CORPUS,
+    **TRIMMED,
     "sweep": {"guide_sets": ["plain", "paper", "chin-only"], "degrees": [1, 3], "alignments": ["kabsch"]},
 }
 
@@ -167,7 +169,7 @@ def test_every_rule_that_runs_code_declares_threads_memory_and_runtime():
         if not re.search(r"^    (script|shell|run):", block, re.M):
             continue  # a target rule (sweep): nothing runs, nothing is submitted
         threads = re.search(r"^    threads: (\d+)$", block, re.M)
-        memory = re.search(r"^        mem_mb=(\d+),$", block, re.M)
+        memory = re.search(r"^        mem_mb=(?:\w+\(floor_mb=)?(\d+)\b.*,$", block, re.M)
         runtime = re.search(r"^        runtime=(\d+),$", block, re.M)
         assert threads and memory and runtime, f"rule {name} must declare threads and resources mem_mb, runtime"
         # Within what one submission of the profile may ask for, and in minutes.
@@ -176,10 +178,10 @@ def test_every_rule_that_runs_code_declares_threads_memory_and_runtime():
 
 
 def declared(rule):
-    """The threads and mem_mb a rule declares."""
+    """The threads and mem_mb a rule declares (the floor of a computed mem_mb: the tiny corpus stays under it)."""
     block = rule_blocks()[rule]
     threads = re.search(r"^    threads: (\d+)$", block, re.M)
-    memory = re.search(r"^        mem_mb=(\d+),$", block, re.M)
+    memory = re.search(r"^        mem_mb=(?:\w+\(floor_mb=)?(\d+)\b.*,$", block, re.M)
     return int(threads.group(1)), int(memory.group(1))
 
 

@@ -16,13 +16,13 @@ from gnome.animate import (
     component_slug,
     component_sweep,
     gif_bytes,
-    mesh_triangles,
+    model_animations,
     sweep_recording,
     sweep_scores,
     write_gif,
 )
 from gnome.io import read_recording, write_c3d, write_trc
-from gnome.plots import face_mesh, mesh_edges
+from gnome.mesh import mesh_edges, mesh_triangles, model_triangles
 from samples import FACE, FACE_MARKERS as MARKERS
 
 #: The markers each made-up articulator moves (lower face: jaw; mouth: lips), mm per unit.
@@ -117,32 +117,6 @@ def test_component_slugs_are_safe_file_names():
 
 
 # --------------------------------------------------------------------------------------------
-# Mesh
-# --------------------------------------------------------------------------------------------
-
-
-def test_the_mesh_of_a_config_triangle_list_indexes_the_named_markers():
-    triangles = mesh_triangles(MARKERS, FACE, [["ULC", "LCL", "LLC"], ["ULC", "LLC", "LCR"], ["LLC", "CHN", "LCL"]])
-    np.testing.assert_array_equal(triangles, [[3, 5, 4], [3, 4, 6], [4, 7, 5]])
-    assert mesh_triangles(MARKERS, FACE, []).shape == (0, 3)
-
-
-def test_without_a_triangle_list_the_neutral_face_is_triangulated_in_the_frontal_view():
-    np.testing.assert_array_equal(mesh_triangles(MARKERS, FACE), face_mesh(FACE[:, [0, 2]]))
-    planar = FACE[:, [0, 2]]
-    np.testing.assert_array_equal(mesh_triangles(MARKERS, planar), face_mesh(planar))
-
-
-def test_a_triangle_list_naming_an_unknown_marker_is_refused_with_the_name():
-    with pytest.raises(ValueError, match=r"figures\.mesh_triangles\[1\]: marker 'CHIN2' is not one of the model's markers \(markers are: FHL, FHR"):
-        mesh_triangles(MARKERS, FACE, [["ULC", "LCL", "LLC"], ["ULC", "CHIN2", "LCR"]])
-    with pytest.raises(ValueError, match=r"figures\.mesh_triangles\[0\]: a triangle names 3 markers, got \['ULC', 'LLC'\]"):
-        mesh_triangles(MARKERS, FACE, [["ULC", "LLC"]])
-    with pytest.raises(ValueError, match=r"figures\.mesh_triangles\[0\]: a triangle names 3 different markers"):
-        mesh_triangles(MARKERS, FACE, [["ULC", "LLC", "ULC"]])
-
-
-# --------------------------------------------------------------------------------------------
 # Drawing and the GIF
 # --------------------------------------------------------------------------------------------
 
@@ -207,6 +181,34 @@ def test_the_gif_holds_every_frame_in_order_loops_and_is_reproducible(model, tmp
         distances = [np.abs(decoded_frames[frame] - rendered[other]).mean() for other in range(half)]
         assert int(np.argmin(distances)) == frame, (frame, distances)
         np.testing.assert_array_equal(decoded_frames[frame], decoded_frames[(SWEEP_FRAMES - frame) % SWEEP_FRAMES])
+
+
+def test_a_model_is_animated_component_by_component_over_its_one_mesh(model, tmp_path):
+    path = tmp_path / "model.json"
+    model.save(path, markers=MARKERS, n_dims=3)
+    loaded = Model.load(path)
+    animations = list(model_animations(loaded, name="toy", dpi=20))
+    assert [animation.slug for animation in animations] == ["1-jaw-open-close", "2-lip-spread-round", "3-rest"]
+    assert [animation.title for animation in animations] == [
+        "toy: component 1, jaw open/close", "toy: component 2, lip spread/round", "toy: component 3, rest"
+    ]
+    mesh = model_triangles(loaded)
+    for component, animation in enumerate(animations):
+        sweep = component_sweep(loaded, component)
+        np.testing.assert_array_equal(animation.sweep.positions, sweep.positions)
+        assert animation.n_triangles == len(mesh) and len(animation.images) == SWEEP_FRAMES
+        # The recording is the sweep, under the animation's title.
+        assert animation.recording.source == animation.title and animation.recording.markers == MARKERS
+        np.testing.assert_array_equal(animation.recording.coords, sweep.positions)
+    # The frames are those drawn over the model's mesh: the neutral face's, or config's.
+    drawn = animation_images(component_sweep(loaded, 0), mesh, title=animations[0].title, dpi=20)
+    assert gif_bytes(animations[0].images) == gif_bytes(drawn)
+    lips = [["ULC", "LCL", "LLC"], ["ULC", "LLC", "LCR"]]
+    first = next(model_animations(loaded, name="toy", triangles=lips, dpi=20))
+    drawn = animation_images(component_sweep(loaded, 0), [[3, 5, 4], [3, 4, 6]], title=first.title, dpi=20)
+    assert first.n_triangles == 2 and gif_bytes(first.images) == gif_bytes(drawn)
+    with pytest.raises(ValueError, match=r"figures\.mesh_triangles\[0\]: marker 'CHIN2' is not one of the model's markers"):
+        next(model_animations(loaded, name="toy", triangles=[["ULC", "CHIN2", "LLC"]]))
 
 
 def test_gif_bytes_refuses_images_of_different_sizes():

@@ -101,7 +101,7 @@ def test_a_failed_block_leaves_neither_file(tmp_path):
 def test_a_figure_is_written_through_a_named_temporary(tmp_path, monkeypatch):
     from matplotlib.figure import Figure
 
-    from gnome.plots import save_figure
+    from gnome.figures.style import save_figure
 
     seen = []
     original = Figure.savefig

@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from gnome import audit
+from gnome.frames import Frames
 
 
 def test_sha256_equals_hashlib_on_the_whole_file(tmp_path):
@@ -197,7 +198,8 @@ def test_residual_summary_and_the_worst_utterances():
 
 
 def test_frames_claims_and_ground_truth_summaries():
-    frames = {"coords": np.zeros((5, 3, 2)), "utterance": np.array(["a", "a", "b", "b", "c"])}
+    frames = Frames(coords=np.zeros((5, 3, 2)), markers=["A", "B", "C"], utterance=["a", "a", "b", "b", "c"],
+                    frame=[0, 1, 0, 1, 0])
     assert audit.frames_summary(frames).set_index("quantity")["value"].to_dict() == {
         "frames": 5, "markers": 3, "dimensions per marker": 2, "utterances": 3,
     }

@@ -9,7 +9,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis_profiles import examples
 
-from gnome import plots
 from gnome.axes import (
     FORMAT_AXES,
     axes_from_array,
@@ -21,11 +20,14 @@ from gnome.axes import (
     session_axes,
     to_anatomical,
 )
-from gnome.files import load_frames, save_frames
+from gnome.figures.layout import plot_marker_layout
+from gnome.frames import Frames
 from gnome.guides import order_guides
-from gnome.io import FORMATS, Recording, Segment, read_recording, write_c3d, write_trc
+from gnome.io import FORMATS, read_recording, write_c3d, write_trc
+from gnome.reading import read_session
+from gnome.recording import Recording, Segment
 from gnome.model import guide_columns
-from gnome.study import fit_study_model, read_session, resolve_guide_set
+from gnome.specs import fit_study_model, resolve_guide_set
 
 HASKINS = Path(__file__).resolve().parents[3] / "shared" / "data" / "haskins-ieee-ema"
 needs_haskins = pytest.mark.skipif(
@@ -302,12 +304,12 @@ def test_a_session_has_one_convention(tmp_path):
 def test_the_frames_file_records_the_axes_and_still_reads(tmp_path):
     coords = moving(ANATOMICAL, n_frames=5)
     path = tmp_path / "frames.npz"
-    save_frames(path, coords=coords, markers=SENSORS, utterance=["a"] * 5, frame=np.arange(5),
-                recording_axes=axes_to_array(CARSTENS))
-    frames = load_frames(path)
-    assert frames["recording_axes"].tolist() == ["+y", "+x", "+z"]
-    assert axes_from_array(frames["recording_axes"]) == CARSTENS
-    np.testing.assert_array_equal(frames["coords"], coords)
+    Frames(coords=coords, markers=SENSORS, utterance=["a"] * 5, frame=np.arange(5),
+           recording_axes=axes_to_array(CARSTENS)).save(path)
+    frames = Frames.load(path)
+    assert frames.recording_axes.tolist() == ["+y", "+x", "+z"]
+    assert axes_from_array(frames.recording_axes) == CARSTENS
+    np.testing.assert_array_equal(frames.coords, coords)
     with pytest.raises(ValueError, match=r"recording_axes: expected 2 or 3 entries"):
         axes_from_array(["+x"])
 
@@ -331,7 +333,7 @@ def test_the_frontal_panel_of_a_carstens_session_shows_the_lateral_spread(tmp_pa
     truth = moving(ANATOMICAL)
     options = write_pos(tmp_path / "0021.pos", truth)
     mean = np.nanmean(read_session([tmp_path / "0021.pos"], options=options)["0021"].coords, axis=0)
-    figure = plots.plot_marker_layout(mean, SENSORS, [])
+    figure = plot_marker_layout(mean, SENSORS, [])
     frontal, profile = figure.axes[:2]
     lateral, anterior, vertical = (np.ptp(mean[:, axis]) for axis in range(3))
     assert lateral == pytest.approx(50.0, abs=2.0) and anterior == pytest.approx(70.0, abs=2.0)
@@ -351,7 +353,7 @@ def test_the_frontal_panel_of_a_carstens_session_shows_the_lateral_spread(tmp_pa
 
 def test_a_two_dimensional_session_draws_one_midsagittal_panel_anterior_across_vertical_up():
     positions = ANATOMICAL[:5, 1:]
-    figure = plots.plot_marker_layout(positions, SENSORS[:5], [])
+    figure = plot_marker_layout(positions, SENSORS[:5], [])
     (panel,) = figure.axes
     face = next(line for line in panel.get_lines() if line.get_label() == "face marker")
     np.testing.assert_allclose(face.get_xdata(), positions[:, 0])
@@ -419,9 +421,9 @@ def test_the_profile_of_ema_sensors_shows_the_midline_ones_in_front():
     anterior = [-48.3, -34.1, -16.2, 9.2, 5.8, -10.1, -4.8, -9.6]
     vertical = [-5.6, -3.0, -8.5, 4.4, -21.8, -11.7, -24.0, -20.6]
     positions = np.column_stack([lateral, anterior, vertical])
-    profile = plots.plot_marker_layout(positions, markers, []).axes[1]
+    profile = plot_marker_layout(positions, markers, []).axes[1]
     assert sorted(text.get_text() for text in profile.texts) == sorted(markers)
     # A face: the right side is behind the left in profile, the midline in front.
     face = np.array([[-30.0, 0.0, 0.0], [30.0, 0.0, 0.0], [0.0, 10.0, 0.0], [-6.0, 8.0, -10.0], [6.0, 8.0, -10.0]])
-    profile = plots.plot_marker_layout(face, ["R", "L", "M", "R2", "L2"], []).axes[1]
+    profile = plot_marker_layout(face, ["R", "L", "M", "R2", "L2"], []).axes[1]
     assert sorted(text.get_text() for text in profile.texts) == ["L", "L2", "M"]

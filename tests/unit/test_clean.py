@@ -8,17 +8,12 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis_profiles import examples
 
-from gnome.clean import (
-    clean_session,
-    fill_gaps,
-    find_spikes,
-    gap_runs,
-    intervals_from_segments,
-    segment_recording,
-    select_complete,
-    spike_thresholds,
-)
-from gnome.io import Recording
+from gnome.clean import clean_session
+from gnome.gaps import fill_gaps, gap_runs
+from gnome.recording import Recording
+from gnome.segments import intervals_from_segments, segment_recording
+from gnome.selection import select_complete
+from gnome.spikes import find_spikes, spike_thresholds
 
 
 def test_gap_runs():

@@ -10,12 +10,14 @@ import yaml
 from samples import REDUCED_CORPUS
 from sessions import POS_CHANNEL_NAMES, POS_CONFIG, write_pos_session
 
+from gnome.alignment import align_frames
 from gnome.cli import EXIT_CODES, build_parser, main
 from gnome.clean import clean_session
-from gnome.files import read_table, save_frames
+from gnome.files import read_table
+from gnome.frames import Frames
 from gnome.io import read_recording
 from gnome.model import Model
-from gnome.study import align_frames, read_session
+from gnome.reading import read_session
 from gnome.synth import simulate_corpus, write_corpus
 
 REFERENCE = ["RTMP", "LTMP", "FHC", "NSR"]
@@ -295,9 +297,10 @@ def test_a_frames_file_takes_no_reader_flags(session, tmp_path, capsys):
     frames = tmp_path / "frames.npz"
     recordings = read_session(paths[:2])
     cleaned = clean_session(recordings, max_gap=10)
-    save_frames(
-        frames, coords=cleaned.coords, markers=cleaned.markers, utterance=cleaned.utterance, frame=cleaned.frame
+    cleaned_frames = Frames(
+        coords=cleaned.coords, markers=cleaned.markers, utterance=cleaned.utterance, frame=cleaned.frame
     )
+    cleaned_frames.save(frames)
     err = usage_error(["fit", str(frames), "--format", "c3d", "-o", str(tmp_path / "m.json")], capsys)
     assert "--format, --option, --options and --axes read recordings; a frames file is read as it is" in err
     assert main(["fit", str(frames), "--degree", "1", "--components", "2", "-o", str(tmp_path / "m.json")]) == 0
@@ -307,11 +310,10 @@ def test_a_frames_file_takes_no_reader_flags(session, tmp_path, capsys):
     aligned = align_frames(
         cleaned.coords, cleaned.markers, cleaned.utterance, cleaned.frame, method="umeyama", reference_markers=REFERENCE
     )
-    save_frames(
-        frames, coords=aligned["aligned"], markers=cleaned.markers, utterance=cleaned.utterance, frame=cleaned.frame,
-        reference_markers=np.asarray(REFERENCE), reference_shape=aligned["target"],
-        alignment_method=np.asarray("umeyama"),
-    )
+    cleaned_frames.aligned(
+        aligned["aligned"], method="umeyama", reference_markers=REFERENCE, reference_shape=aligned["target"],
+        weights={}, residual_mm=aligned["residual"],
+    ).save(frames)
     assert main(["fit", str(frames), "--degree", "1", "--components", "2", "-o", str(tmp_path / "m.json")]) == 0
     alignment = json.loads((tmp_path / "m.json").read_text())["alignment"]
     assert alignment["method"] == "umeyama" and alignment["reference_markers"] == REFERENCE

@@ -23,7 +23,7 @@ from gnome.config import (
     recording_paths,
     recordings_table,
 )
-from gnome.io import Recording
+from gnome.recording import Recording
 from gnome.synth import MARKERS, simulate_corpus
 
 REPO = Path(__file__).resolve().parents[2]

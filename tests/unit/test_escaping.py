@@ -194,7 +194,7 @@ def test_svg_text_is_escaped(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gnome.plots import save_figure
+    from gnome.figures.style import save_figure
 
     figure, axes = plt.subplots()
     axes.set_title(HOSTILE[3])

@@ -4,7 +4,8 @@ import pytest
 from oracle import naive_metrics
 
 from gnome import Model
-from gnome.evaluate import match_truth, model_metrics, paper_claims, truth_correlations
+from gnome.claims import paper_claims
+from gnome.evaluate import match_truth, model_metrics, truth_correlations
 
 
 def face_like(n_frames=300, n_markers=5, seed=0):

@@ -8,6 +8,9 @@ from __future__ import annotations
 import html
 import json
 import re
+import subprocess
+import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,7 +22,8 @@ from gnome.explorer import (
     explorer_page,
     trajectories_from_frames,
 )
-from gnome.plots import face_mesh
+from gnome.frames import Frames
+from gnome.mesh import face_mesh, model_triangles
 from samples import FACE, FACE_MARKERS as MARKERS
 
 UTTERANCES = ["a-d-a", "i-p-i", "u-l-u"]
@@ -48,19 +52,13 @@ def make_frames(n_dims=3, seed=0):
     utterance = np.repeat(UTTERANCES, FRAMES_EACH)
     frame = np.tile(np.arange(FRAMES_EACH), len(UTTERANCES))
     frame[FRAMES_EACH : 2 * FRAMES_EACH] = frame[FRAMES_EACH : 2 * FRAMES_EACH][::-1]
-    return {
-        "coords": coords,
-        "markers": np.array(MARKERS),
-        "utterance": utterance,
-        "frame": frame,
-        "rate_hz": np.float64(50.0),
-    }
+    return Frames(coords=coords, markers=MARKERS, utterance=utterance, frame=frame, rate_hz=50.0)
 
 
 def fit(frames, *, degree=3, names=("jaw <open>", "lips & 'round'", "c3")):
-    coords = frames["coords"]
+    coords = frames.coords
     n_dims = coords.shape[2]
-    markers = frames["markers"].tolist()
+    markers = frames.markers.tolist()
     guides = [
         [markers.index("CHN") * n_dims + a for a in range(n_dims)],
         [markers.index(m) * n_dims + a for m in ("ULC", "LLC") for a in range(n_dims)],
@@ -120,10 +118,10 @@ def test_the_page_embeds_the_encoded_utterances_the_mesh_and_the_playback_rate(s
     page = build_explorer(path, frames)
     trajectories = embedded(page, "trajectories")
     assert [t["name"] for t in trajectories] == UTTERANCES
-    flat = frames["coords"].reshape(frames["coords"].shape[0], -1)
+    flat = frames.coords.reshape(frames.coords.shape[0], -1)
     for t in trajectories:
-        rows = np.flatnonzero(frames["utterance"] == t["name"])
-        rows = rows[np.argsort(frames["frame"][rows])]
+        rows = np.flatnonzero(frames.utterance == t["name"])
+        rows = rows[np.argsort(frames.frame[rows])]
         assert t["frame"] == list(range(FRAMES_EACH))
         # JSON keeps every float64 exactly, so the page plays Python's own scores.
         np.testing.assert_array_equal(np.array(t["scores"]), model.transform(flat[rows]))
@@ -153,6 +151,25 @@ def test_the_same_inputs_give_the_same_page(saved):
     assert build_explorer(path, frames) == build_explorer(path, make_frames())
 
 
+def test_the_page_draws_the_mesh_of_figure_3_and_the_animations(saved, tmp_path):
+    path, _, frames = saved
+    loaded = Model.load(path)
+    mesh_file = tmp_path / "mesh.txt"
+    mesh_file.write_text("ULC LCL LLC\nULC LLC LCR\n")
+    for mesh in (None, [["ULC", "LCL", "LLC"]], str(mesh_file)):
+        page = build_explorer(path, frames, mesh=mesh)
+        # The very list plot_extremes and animate_model draw (gnome.mesh.model_triangles).
+        assert embedded(page, "mesh")["triangles"] == model_triangles(loaded, mesh).tolist()
+    assert embedded(page, "mesh")["triangles"] == [[3, 5, 4], [3, 4, 6]]
+
+
+def test_the_explorer_loads_no_matplotlib():
+    # The page is HTML and JavaScript: building it needs the mesh geometry, not a plotting library.
+    script = "import json, sys; import gnome.explorer; print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib')))"
+    completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert json.loads(completed.stdout) == []
+
+
 def test_a_two_dimensional_model_gets_one_midsagittal_panel(tmp_path):
     frames = make_frames(n_dims=2)
     model = fit(frames, degree=1)
@@ -171,24 +188,24 @@ def test_a_two_dimensional_model_gets_one_midsagittal_panel(tmp_path):
 def test_max_frames_takes_whole_utterances_in_order(saved):
     _, model, frames = saved
     taken = trajectories_from_frames(
-        model, frames["coords"], frames["utterance"], frames["frame"], max_frames=2 * FRAMES_EACH + 1
+        model, frames.coords, frames.utterance, frames.frame, max_frames=2 * FRAMES_EACH + 1
     )
     assert [name for name, _, _ in taken] == UTTERANCES[:2]
     # The first utterance is taken even when it alone is longer.
-    taken = trajectories_from_frames(model, frames["coords"], frames["utterance"], frames["frame"], max_frames=1)
+    taken = trajectories_from_frames(model, frames.coords, frames.utterance, frames.frame, max_frames=1)
     assert [(name, scores.shape) for name, _, scores in taken] == [(UTTERANCES[0], (FRAMES_EACH, 3))]
     # The second utterance is stored backwards; it is played in the order of its frame numbers.
     name, numbers, scores = trajectories_from_frames(
-        model, frames["coords"], frames["utterance"], frames["frame"]
+        model, frames.coords, frames.utterance, frames.frame
     )[1]
     assert numbers.tolist() == list(range(FRAMES_EACH))
-    expected = model.transform(frames["coords"][FRAMES_EACH : 2 * FRAMES_EACH][::-1].reshape(FRAMES_EACH, -1))
+    expected = model.transform(frames.coords[FRAMES_EACH : 2 * FRAMES_EACH][::-1].reshape(FRAMES_EACH, -1))
     np.testing.assert_array_equal(scores, expected)
 
 
 def test_without_a_frame_rate_the_page_says_so(saved):
     path, _, frames = saved
-    del frames["rate_hz"]
+    frames = replace(frames, rate_hz=None)
     page = build_explorer(path, frames)
     view = embedded(page, "view")
     assert view["rate_hz"] == PLAYBACK_RATE_HZ and view["rate_known"] is False
@@ -198,7 +215,7 @@ def test_without_a_frame_rate_the_page_says_so(saved):
 def page_arguments(saved):
     path, model, frames = saved
     document = json.loads(path.read_text())
-    trajectories = trajectories_from_frames(model, frames["coords"], frames["utterance"], frames["frame"])
+    trajectories = trajectories_from_frames(model, frames.coords, frames.utterance, frames.frame)
     return document, {"triangles": [[0, 1, 2]], "trajectories": trajectories}
 
 
@@ -232,7 +249,7 @@ def test_bad_input_is_refused_with_a_message_naming_it(saved, change, message):
 
 def test_build_explorer_refuses_frames_of_other_markers_and_broken_files(saved, tmp_path):
     path, model, frames = saved
-    frames["markers"] = np.array(MARKERS[::-1])
+    frames = replace(frames, markers=np.array(MARKERS[::-1]))
     with pytest.raises(ValueError, match=r"model.json: the model's markers \['FHL'.*are not those of the frames \(\['CHN'"):
         build_explorer(path, frames)
     broken = tmp_path / "broken.json"
@@ -240,6 +257,6 @@ def test_build_explorer_refuses_frames_of_other_markers_and_broken_files(saved, 
     with pytest.raises(ValueError, match=r"broken.json: not valid JSON"):
         build_explorer(broken, make_frames())
     with pytest.raises(ValueError, match=r"max_frames must be a positive integer, got 0"):
-        trajectories_from_frames(model, frames["coords"], frames["utterance"], frames["frame"], max_frames=0)
+        trajectories_from_frames(model, frames.coords, frames.utterance, frames.frame, max_frames=0)
     with pytest.raises(ValueError, match=r"utterance and frame must have shape \(120,\), got \(3,\)"):
-        trajectories_from_frames(model, frames["coords"], UTTERANCES, frames["frame"])
+        trajectories_from_frames(model, frames.coords, UTTERANCES, frames.frame)

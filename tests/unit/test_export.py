@@ -4,6 +4,7 @@ import io
 import shutil
 import subprocess
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from samples import unavailable
 from gnome import Model
 from gnome.export import MAT_HEADER_TEXT, frames_mat, score_table
 from gnome.files import read_table, write_csv
+from gnome.frames import Frames
 
 # Names a CSV or MAT reader could take for numbers or missing values, and one beyond ASCII.
 MARKERS = ["CHN", "0021", "1e3", "nan", "Zunge_ü"]
@@ -23,14 +25,22 @@ def make_frames(n_dims=3, rate_hz=200.0, method="kabsch", seed=0):
     rng = np.random.default_rng(seed)
     lengths = [7, 5, 9]
     n_frames = sum(lengths)
-    return {
-        "coords": rng.normal(scale=10.0, size=(n_frames, len(MARKERS), n_dims)),
-        "markers": np.array(MARKERS),
-        "utterance": np.concatenate([np.full(n, name) for name, n in zip(UTTERANCES, lengths)]),
-        "frame": np.concatenate([np.arange(n) for n in lengths]),
-        "rate_hz": np.asarray(rate_hz),
-        "alignment_method": np.asarray(method),
-    }
+    cleaned = Frames(
+        coords=rng.normal(scale=10.0, size=(n_frames, len(MARKERS), n_dims)),
+        markers=MARKERS,
+        utterance=np.concatenate([np.full(n, name) for name, n in zip(UTTERANCES, lengths)]),
+        frame=np.concatenate([np.arange(n) for n in lengths]),
+        rate_hz=rate_hz,
+    )
+    return cleaned.aligned(
+        cleaned.coords, method=method, reference_markers=MARKERS[:3], reference_shape=cleaned.coords[0, :3],
+        weights={}, residual_mm=np.zeros(n_frames),
+    )
+
+
+def unaligned(frames):
+    return Frames(coords=frames.coords, markers=frames.markers, utterance=frames.utterance, frame=frames.frame,
+                  rate_hz=frames.rate_hz)
 
 
 def read_mat(content):
@@ -46,15 +56,15 @@ def cell_strings(cell):
 def test_frames_mat_reads_back_with_scipy(n_dims, axes):
     frames = make_frames(n_dims=n_dims)
     data = read_mat(frames_mat(frames))
-    np.testing.assert_array_equal(data["coords"], frames["coords"])
+    np.testing.assert_array_equal(data["coords"], frames.coords)
     assert data["coords"].shape == (21, len(MARKERS), n_dims)
     assert data["markers"].shape == (len(MARKERS), 1)
     assert cell_strings(data["markers"]) == MARKERS
     assert cell_strings(data["axes"]) == axes
-    assert cell_strings(data["utterance"]) == frames["utterance"].tolist()
-    np.testing.assert_array_equal(data["frame"].ravel(), frames["frame"])
+    assert cell_strings(data["utterance"]) == frames.utterance.tolist()
+    np.testing.assert_array_equal(data["frame"].ravel(), frames.frame)
     assert data["frame"].shape == (21, 1) and data["frame"][0, 0] == 0
-    np.testing.assert_allclose(data["time_s"].ravel(), frames["frame"] / 200.0, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(data["time_s"].ravel(), frames.frame / 200.0, rtol=0, atol=1e-15)
     assert data["rate_hz"].item() == 200.0
     assert data["alignment_method"].item() == "kabsch"
 
@@ -75,13 +85,13 @@ def test_frames_mat_differs_when_the_frames_do():
 
 def test_frames_mat_needs_the_rate_and_the_alignment():
     frames = make_frames()
-    del frames["rate_hz"]
+    frames = replace(frames, rate_hz=None)
     with pytest.raises(ValueError, match=r"aligned/frames.npz: has no rate_hz \(the frame rate\)"):
         frames_mat(frames, source="results/aligned/frames.npz")
     with pytest.raises(ValueError, match=r"frames: rate_hz must be a positive number of frames per second, got 0.0"):
         frames_mat(make_frames(rate_hz=0.0))
     frames = make_frames()
-    del frames["alignment_method"]
+    frames = unaligned(frames)
     with pytest.raises(ValueError, match="frames.npz: has no alignment_method; frames.mat is made from the aligned"):
         frames_mat(frames, source="frames.npz")
 
@@ -91,7 +101,7 @@ def test_octave_reads_names_and_sizes(tmp_path):
         unavailable("octave is not installed")
     frames = make_frames()
     # Octave reads UTF-8 text as bytes and cuts a name beyond ASCII short; ASCII names are exact.
-    frames["markers"] = np.array(["CHN", "0021", "1e3", "nan", "UL"])
+    frames = replace(frames, markers=np.array(["CHN", "0021", "1e3", "nan", "UL"]))
     (tmp_path / "frames.mat").write_bytes(frames_mat(frames))
     script = (
         "s = load('frames.mat');"
@@ -116,12 +126,12 @@ def test_octave_reads_names_and_sizes(tmp_path):
     assert lines[2] == "cell|0021|a-d-a|NA|"
     assert lines[3] == "21 0 0"
     assert lines[4] == f"{2 / 200.0:.17g} 200 kabsch"
-    assert float(lines[5]) == frames["coords"][3, 1, 2]
+    assert float(lines[5]) == frames.coords[3, 1, 2]
 
 
 # ------------------------------------------------------------------ score tables
 def fitted_model(frames, tmp_path, degree=3):
-    coords = frames["coords"]
+    coords = frames.coords
     model = Model(2, degree=degree, component_names=["jaw open/close", "lips"]).fit(coords.reshape(len(coords), -1))
     path = tmp_path / "model.json"
     model.save(path, markers=MARKERS, n_dims=coords.shape[2])
@@ -134,11 +144,11 @@ def test_score_table_is_the_model_transform(tmp_path, degree):
     model = fitted_model(frames, tmp_path, degree)
     table = score_table(model, frames)
     assert list(table.columns) == ["utterance", "frame", "time_s", "jaw open/close", "lips"]
-    expected = model.transform(frames["coords"].reshape(21, -1))
+    expected = model.transform(frames.coords.reshape(21, -1))
     np.testing.assert_allclose(table[["jaw open/close", "lips"]].to_numpy(), expected, rtol=0, atol=1e-12)
-    assert table["utterance"].tolist() == frames["utterance"].tolist()
-    assert table["frame"].tolist() == frames["frame"].tolist()
-    np.testing.assert_allclose(table["time_s"], frames["frame"] / 200.0, rtol=0, atol=1e-15)
+    assert table["utterance"].tolist() == frames.utterance.tolist()
+    assert table["frame"].tolist() == frames.frame.tolist()
+    np.testing.assert_allclose(table["time_s"], frames.frame / 200.0, rtol=0, atol=1e-15)
 
 
 def test_score_table_keeps_names_through_its_csv(tmp_path):
@@ -156,7 +166,7 @@ def test_score_table_keeps_names_through_its_csv(tmp_path):
 def test_score_table_refuses_a_model_of_other_frames(tmp_path):
     frames = make_frames()
     model = fitted_model(frames, tmp_path)
-    frames["markers"] = np.array(["CHN", "0021", "1e3", "nan", "UL"])
+    frames = replace(frames, markers=np.array(["CHN", "0021", "1e3", "nan", "UL"]))
     with pytest.raises(ValueError, match=r"m.json: the model's markers \(CHN, 0021, 1e3, nan, Zunge_ü\) are not"):
         score_table(model, frames, source="m.json")
 
@@ -170,7 +180,7 @@ def test_score_table_refuses_a_model_of_other_frames(tmp_path):
 )
 def test_score_table_refuses_clashing_component_names(names, message):
     frames = make_frames()
-    coords = frames["coords"]
+    coords = frames.coords
     model = Model(2, component_names=names).fit(coords.reshape(len(coords), -1))
     with pytest.raises(ValueError, match=message):
         score_table(model, frames, source="m.json")
@@ -179,6 +189,6 @@ def test_score_table_refuses_clashing_component_names(names, message):
 def test_score_table_needs_the_rate(tmp_path):
     frames = make_frames()
     model = fitted_model(frames, tmp_path)
-    del frames["rate_hz"]
+    frames = replace(frames, rate_hz=None)
     with pytest.raises(ValueError, match="aligned.npz: has no rate_hz"):
         score_table(model, frames, frames_source="aligned.npz")

@@ -25,7 +25,8 @@ from hypothesis_profiles import examples
 
 import gnome.formats.trc
 from gnome.formats.matfile import MatFileError, MatStructArray, load_mat
-from gnome.io import Recording, RecordingError, detect_format, read_recording, write_c3d, write_trc
+from gnome.io import detect_format, read_recording, write_c3d, write_trc
+from gnome.recording import Recording, RecordingError
 
 # TRC keeps 6 decimals (5e-7 mm); C3D float32 keeps about 6.1e-5 mm below 1024 mm.
 ROUND_TRIP_TOLERANCE_MM = 1e-4

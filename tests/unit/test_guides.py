@@ -9,7 +9,7 @@ import yaml
 
 from gnome.evaluate import match_truth
 from gnome.guides import guide_set_from_order, order_guides, suggest_guides, suggestion_to_yaml
-from gnome.study import fit_study_model
+from gnome.specs import fit_study_model
 from gnome.synth import articulator_variance
 
 REPO = Path(__file__).resolve().parents[2]

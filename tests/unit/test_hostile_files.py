@@ -33,12 +33,14 @@ import pytest
 import scipy.io
 
 import gnome.formats._common
+import gnome.resources
 from gnome.formats.matfile import MatFileError, load_mat
-from gnome.io import RecordingError, read_recording
+from gnome.io import read_recording
+from gnome.recording import RecordingError
 
 MIB = 1 << 20
 
-#: Peak resident memory of the interpreter that reads a hostile file, and the time of the read.
+#: Peak resident memory of the interpreter that reads a hostile file, and the CPU time of the read (process time, so another job on the machine does not count).
 #: These bound resources, they are not speed targets: a bomb must be refused in under a second
 #: within 200 MB (the readers before the limits took gigabytes and minutes), and the refusals
 #: measured take about 10 ms, so a loaded machine stays far inside the bound.
@@ -495,15 +497,16 @@ def peak_kb():
 
 limit = int(sys.argv[3])
 resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-from gnome.io import RecordingError, read_recording
+from gnome.io import read_recording
+from gnome.recording import RecordingError
 before = peak_kb()
-started = time.perf_counter()
+started = time.process_time()
 try:
     recording = read_recording(sys.argv[1], **json.loads(sys.argv[2]))
     outcome = {"error": None, "shape": list(recording.coords.shape)}
 except RecordingError as error:
     outcome = {"error": str(error)}
-outcome["seconds"] = time.perf_counter() - started
+outcome["seconds"] = time.process_time() - started
 outcome["before_mb"] = before / 1024
 outcome["peak_mb"] = peak_kb() / 1024
 print(json.dumps(outcome))
@@ -627,3 +630,51 @@ def test_files_larger_than_the_limit_are_refused_before_they_are_read(tmp_path, 
     monkeypatch.setattr(gnome.formats._common, "MAX_FILE_BYTES", 100)
     with pytest.raises(RecordingError, match=re.escape(str(path)) + r"': is \d+ bytes, more than the 100 bytes"):
         read_recording(path)
+
+
+# ------------------------------------------------- the reading rules' declared memory holds
+
+RULES = Path(__file__).resolve().parents[2] / "workflow" / "rules"
+
+
+def declared_memory(rule: str):
+    """The ``mem_mb`` declaration of a rule as its .smk file writes it, built as Snakemake builds it."""
+    text = "".join(path.read_text() for path in sorted(RULES.glob("*.smk")))
+    block = re.search(rf"^rule {rule}:\n(.*?)(?=^rule |\Z)", text, re.M | re.S).group(1)
+    call = re.search(r"^        mem_mb=(recording_memory\(floor_mb=\d+, work_copies=\d+\)),$", block, re.M)
+    assert call, f"rule {rule} must declare mem_mb=recording_memory(...)"
+    return eval(call.group(1), {"recording_memory": gnome.resources.recording_memory}), call.group(1)
+
+
+def mview_near_the_ratio(path: Path, *, n_frames: int, n_sensors: int = 8, every: int = 40) -> None:
+    """An MVIEW file that inflates about 30 times (the limit is 32): constant signals with a
+    random row every ``every`` rows, compressed."""
+    rng = np.random.default_rng(3)
+    entries = np.zeros((1, n_sensors), dtype=[("NAME", "O"), ("SRATE", "O"), ("SIGNAL", "O")])
+    for index in range(n_sensors):
+        signal = np.full((n_frames, 3), 10.0 * (index + 1))
+        signal[::every] = rng.uniform(-50, 50, signal[::every].shape)
+        entries[0, index]["NAME"], entries[0, index]["SRATE"] = f"S{index}", 100.0
+        entries[0, index]["SIGNAL"] = signal
+    scipy.io.savemat(path, {"take": entries}, do_compression=True)
+
+
+@pytest.mark.parametrize("rule", ["check_session", "clean_recordings"])
+def test_a_read_at_the_compression_limit_stays_within_the_rules_declared_memory(tmp_path, rule):
+    """A 2.5 MB MVIEW file inflating 30 times (77 MB of coordinates) read in a fresh interpreter:
+    its peak resident memory is within the rule's declared mem_mb, and the read's own part within
+    the read term of gnome.resources (file + inflated + twice the coordinates)."""
+    path = tmp_path / "near-limit.mat"
+    n_frames, n_sensors = 400_000, 8
+    mview_near_the_ratio(path, n_frames=n_frames, n_sensors=n_sensors)
+    size = path.stat().st_size
+    inflated = n_frames * n_sensors * 3 * 8
+    assert 28 < inflated / size < gnome.formats._common.MAX_COMPRESSION_RATIO
+    outcome = read_in_child(path, check_units=False)
+    assert outcome["error"] is None and outcome["shape"] == [n_frames, n_sensors, 3], outcome
+    memory, call = declared_memory(rule)
+    declared = memory({}, {"recordings": [str(path)], "library": []})
+    assert declared >= gnome.resources.INTERPRETER_MB + gnome.resources.read_peak_bytes(size) / MIB
+    assert outcome["peak_mb"] <= declared, (call, declared, outcome)
+    assert outcome["peak_mb"] - outcome["before_mb"] <= gnome.resources.read_peak_bytes(size) / MIB, outcome
+    assert outcome["before_mb"] <= gnome.resources.INTERPRETER_MB, outcome

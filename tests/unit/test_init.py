@@ -11,7 +11,7 @@ from sessions import MOCHA_OPTIONS, POS_CHANNEL_NAMES, write_mocha_session, writ
 
 from gnome.cli import main
 from gnome.config import load_config
-from gnome.io import Recording
+from gnome.recording import Recording
 from gnome.starter import (
     RIGID_TOLERANCE_MM,
     STILL_TOLERANCE_MM,
@@ -23,7 +23,7 @@ from gnome.starter import (
     rigid_tolerance,
     survey_session,
 )
-from gnome.study import read_session
+from gnome.reading import read_session
 from gnome.synth import simulate_corpus, write_corpus
 
 # Markers of the simulated face that move with the skull (the cheekbones follow the jaw by 4 %).

@@ -1,4 +1,4 @@
-"""Tests of gnome.io: Recording and Segment, C3D reading and writing, read_recording's detection and checks."""
+"""Tests of gnome.recording (Recording, Segment) and gnome.io: C3D reading and writing, read_recording's detection and checks."""
 
 from __future__ import annotations
 
@@ -15,15 +15,8 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 from hypothesis_profiles import examples
 
-from gnome.io import (
-    Recording,
-    RecordingError,
-    Segment,
-    detect_format,
-    read_c3d,
-    read_recording,
-    write_c3d,
-)
+from gnome.io import detect_format, read_c3d, read_recording, write_c3d
+from gnome.recording import Recording, RecordingError, Segment, as_3d
 
 # C3D stores float32: below 2048 mm the spacing is 1.2e-4 mm, rounding error <= 6.1e-5 mm.
 FLOAT32_TOLERANCE_MM = 1e-4
@@ -521,7 +514,7 @@ def test_recording_keeps_segments_and_refuses_other_objects():
     words = [Segment("THE", 0.2, 0.27, "word"), Segment("BIRCH", 0.27, 0.62, "word")]
     recording = Recording(np.ones((100, 1, 3)), ["TT"], 100.0, source="s.mat", segments=words)
     assert recording.segments == words and recording.segments is not words
-    with pytest.raises(RecordingError, match="recording 's.mat': segments must be gnome.io.Segment objects, got tuple"):
+    with pytest.raises(RecordingError, match="recording 's.mat': segments must be gnome.recording.Segment objects, got tuple"):
         Recording(np.ones((100, 1, 3)), ["TT"], 100.0, source="s.mat", segments=[("THE", 0.2, 0.27, "word")])
 
 
@@ -596,3 +589,12 @@ def test_metres_declared_as_mm_are_refused(tmp_path):
     assert read_recording(path, check_units=False).n_markers == 4
     write_with_ezc3d(path, labels=["TT", "TB", "UL", "LL"], points_xyz=points_m, units="m")
     np.testing.assert_allclose(read_recording(path).coords, points_m * 1000.0, rtol=1e-6)
+
+
+def test_as_3d_gives_a_2d_recording_z_zero_and_keeps_gaps():
+    coords = np.array([[[1.0, 2.0], [np.nan, np.nan]], [[3.0, 4.0], [5.0, 6.0]]])
+    recording = Recording(coords=coords, markers=["A", "B"], rate_hz=100.0)
+    expected = np.array([[[1.0, 2.0, 0.0], [np.nan] * 3], [[3.0, 4.0, 0.0], [5.0, 6.0, 0.0]]])
+    np.testing.assert_array_equal(as_3d(recording), expected)
+    three = make_recording()
+    assert as_3d(three) is three.coords

@@ -3,7 +3,7 @@ import pytest
 from scipy.signal import sosfiltfilt, sosfreqz
 
 from gnome.clean import clean_session
-from gnome.io import Recording
+from gnome.recording import Recording
 from gnome.lowpass import (
     butterworth,
     describe_lowpass,

@@ -1,11 +1,20 @@
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from oracle import naive_fit
 
 from gnome import Model
-from gnome.model import guide_columns
+from gnome.model import NUMPY_MAX_GUIDE_COLUMNS, NUMPY_MAX_VALUES, guide_columns
+
+# Every engine and, for the compiled one, both ways of finding plain directions.
+ENGINES = {
+    "numpy": dict(solver="numpy"),
+    "compiled, covariance": dict(solver="compiled", covariance=True),
+    "compiled, Lanczos": dict(solver="compiled", covariance=False),
+}
 
 
 def correlated_data(n_frames=400, n_vars=12, seed=0):
@@ -28,13 +37,14 @@ def test_plain_linear_equals_pca_by_svd():
         assert abs(abs(model.directions_[k] @ vt[k]) - 1) < 1e-9
 
 
-@pytest.mark.parametrize("solver", ["covariance", "passes"])
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("degree", [1, 2, 3, 5])
 @pytest.mark.parametrize("guided", [False, True])
-def test_model_equals_naive_algorithm(degree, guided, solver):
+def test_model_equals_naive_algorithm(degree, guided, engine):
     X = correlated_data(seed=degree)
     guides = [[0, 1, 2], [3, 4], [5, 6, 7, 8], [9, 10, 11]] if guided else None
-    model = Model(4, degree=degree, guides=guides, solver=solver).fit(X)
+    model = Model(4, degree=degree, guides=guides, **ENGINES[engine]).fit(X)
+    assert model.fit_solver_ == ENGINES[engine]["solver"]
     total, remaining, scores, _ = naive_fit(X, 4, degree, guides)
     np.testing.assert_allclose(model.variance_explained_, 1 - remaining / total, rtol=1e-9)
     ours = model.transform(X)
@@ -157,13 +167,73 @@ def test_new_frames_are_encoded_as_in_fitting():
         residual = residual - model._basis(score, k) @ model.coefficients_[k]
 
 
-def test_plain_directions_from_lanczos_equal_those_from_the_covariance():
+@pytest.mark.parametrize("other", ["compiled, covariance", "compiled, Lanczos"])
+def test_plain_directions_of_every_engine_agree(other):
     X = correlated_data(n_frames=300, n_vars=60, seed=13)
-    by_covariance = Model(4, degree=3, solver="covariance").fit(X)
-    by_lanczos = Model(4, degree=3, solver="passes").fit(X)
-    np.testing.assert_allclose(by_lanczos.variance_explained_, by_covariance.variance_explained_, rtol=1e-10)
-    for a, b in zip(by_lanczos.directions_, by_covariance.directions_):
+    by_numpy = Model(4, degree=3, solver="numpy").fit(X)
+    by_other = Model(4, degree=3, **ENGINES[other]).fit(X)
+    np.testing.assert_allclose(by_other.variance_explained_, by_numpy.variance_explained_, rtol=1e-10)
+    for a, b in zip(by_other.directions_, by_numpy.directions_):
         np.testing.assert_allclose(a, b, atol=1e-8)
+
+
+def test_auto_takes_the_numpy_engine_up_to_the_threshold_and_the_compiled_one_above():
+    n_vars = 20
+    small = correlated_data(n_frames=NUMPY_MAX_VALUES // n_vars, n_vars=n_vars, seed=18)
+    large = correlated_data(n_frames=NUMPY_MAX_VALUES // n_vars + 1, n_vars=n_vars, seed=18)
+    assert Model(2).fit(small).fit_solver_ == "numpy"
+    assert Model(2).fit(large).fit_solver_ == "compiled"
+    # A plain model decomposes all columns' covariance: wide data go to the compiled engine,
+    # while a guided model of the same data, whose guides are narrow, stays with numpy.
+    wide = correlated_data(n_frames=200, n_vars=NUMPY_MAX_GUIDE_COLUMNS + 1, seed=18)
+    assert Model(2).fit(wide).fit_solver_ == "compiled"
+    assert Model(2, guides=[[0, 1, 2], [3, 4, 5]]).fit(wide).fit_solver_ == "numpy"
+    # Without the covariance only the compiled engine can fit, whatever the size.
+    assert Model(2, covariance=False).fit(small[:100]).fit_solver_ == "compiled"
+    # Asked for, either engine fits at any size.
+    assert Model(2, solver="compiled").fit(small[:100]).fit_solver_ == "compiled"
+    assert Model(2, solver="numpy").fit(large).fit_solver_ == "numpy"
+
+
+def test_a_loaded_model_does_not_know_its_engine(tmp_path):
+    model = Model(2, degree=3).fit(correlated_data(seed=19))
+    assert model.fit_routes_ == ("qr", "qr")
+    model.save(tmp_path / "model.json")
+    loaded = Model.load(tmp_path / "model.json")
+    assert loaded.fit_solver_ is None and loaded.fit_routes_ is None
+
+
+def test_solver_and_covariance_are_checked_before_any_work():
+    X = correlated_data()
+    with pytest.raises(ValueError, match="solver must be one of 'auto', 'numpy', 'compiled', got 'covariance'"):
+        Model(2, solver="covariance").fit(X)
+    with pytest.raises(ValueError, match="solver must be one of .*, got None"):
+        Model(2, solver=None).fit(X)
+    with pytest.raises(ValueError, match="covariance must be 'auto', True or False, got 'yes'"):
+        Model(2, covariance="yes").fit(X)
+    with pytest.raises(ValueError, match="covariance must be 'auto', True or False, got 1"):
+        Model(2, covariance=1).fit(X)
+    with pytest.raises(ValueError, match="covariance=False needs solver='compiled'"):
+        Model(2, solver="numpy", covariance=False).fit(X)
+    # Refused before the data are read: the same error for data that are no array at all.
+    with pytest.raises(ValueError, match="solver must be one of"):
+        Model(2, solver="fast").fit("not data")
+
+
+def test_a_fit_of_the_studys_size_never_imports_numba():
+    # A fresh process: the study's size (frames x 27 markers x 3 axes), guided and cubic.
+    code = """
+import sys
+import numpy as np
+from gnome import Model
+rng = np.random.default_rng(0)
+X = rng.normal(size=(5661, 81)) + 1600.0
+model = Model(6, degree=3, guides=[list(range(3 * k, 3 * k + 9)) for k in range(6)]).fit(X)
+Model(6, degree=3).fit(X)
+print(model.fit_solver_, "numba" in sys.modules, "gnome._engine" in sys.modules)
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.split() == ["numpy", "False", "False"]
 
 
 def test_degree_one_is_the_linear_model_and_higher_degrees_never_explain_less():

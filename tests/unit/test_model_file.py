@@ -20,9 +20,12 @@ from hypothesis_profiles import examples
 
 from gnome import Model
 from gnome import model_file
-from gnome.io import Recording, write_c3d
+from gnome.alignment import alignment_from_frames, save_study_model
+from gnome.frames import Frames
+from gnome.io import write_c3d
 from gnome.model_file import MAX_CONTAINERS, ModelFileError
-from gnome.study import alignment_from_frames, fit_study_model, save_study_model
+from gnome.recording import Recording
+from gnome.specs import fit_study_model
 
 REPO = Path(__file__).resolve().parents[2]
 SCHEMA = json.loads((REPO / "workflow" / "schemas" / "model.schema.json").read_text())
@@ -61,20 +64,25 @@ def make_coords(n_dims, n_frames=160, seed=0):
 def make_frames(n_dims, method="weighted"):
     """An aligned frames file as the workflow's align_heads writes it (the keys save_study_model reads)."""
     reference = np.array([[70.0, 0.0, 0.0], [-70.0, 0.0, 0.0], [0.0, 90.0, 40.0]])[:, :n_dims]
-    return {
-        "coords": make_coords(n_dims),
-        "markers": np.array(MARKERS),
-        "alignment_method": np.asarray(method),
-        "reference_markers": np.array(REFERENCE_MARKERS),
-        "reference_shape": reference,
-        "reference_weights": np.array([1.0, 1.0, 0.5]),
-    }
+    coords = make_coords(n_dims)
+    n_frames = coords.shape[0]
+    return Frames(
+        coords=coords,
+        markers=MARKERS,
+        utterance=["u"] * n_frames,
+        frame=np.arange(n_frames),
+        alignment_method=method,
+        reference_markers=REFERENCE_MARKERS,
+        reference_shape=reference,
+        reference_weights=np.array([1.0, 1.0, 0.5]),
+        reference_residual_mm=np.zeros(n_frames),
+    )
 
 
 def fit_and_save(path, *, guided, degree, n_dims, method="weighted"):
     frames = make_frames(n_dims, method)
     model, axes = fit_study_model(
-        frames["coords"],
+        frames.coords,
         MARKERS,
         degree=degree,
         n_components=3,

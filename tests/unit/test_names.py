@@ -5,13 +5,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gnome.animate import mesh_triangles
 from gnome.audit import marker_cleaning, worst_utterances
 from gnome.evaluate import match_truth
-from gnome.files import load_frames, read_table, read_triangles, save_frames, write_csv
-from gnome.io import Recording, write_trc
-from gnome.plots import plot_availability
-from gnome.study import read_session
+from gnome.figures.quality import plot_availability
+from gnome.files import read_table, read_triangles, write_csv
+from gnome.frames import Frames
+from gnome.io import write_trc
+from gnome.mesh import mesh_triangles
+from gnome.recording import Recording
+from gnome.reading import read_session
 
 # Stems as Carstens software writes them, leading zeros, and strings pandas would otherwise read
 # as a float, a missing value, a boolean or a negative number.
@@ -159,11 +161,12 @@ def test_intervals_name_recordings_and_utterances_as_written(tmp_path):
 
 def test_the_frames_file_keeps_names_as_strings(tmp_path):
     coords = np.zeros((8, 3, 3))
-    save_frames(tmp_path / "frames.npz", coords=coords, markers=["1e3", "nan", "0021"], utterance=NAMES,
-                frame=np.arange(8))
-    frames = load_frames(tmp_path / "frames.npz")
-    assert frames["markers"].tolist() == ["1e3", "nan", "0021"] and frames["utterance"].tolist() == NAMES
-    assert frames["utterance"].dtype.kind == "U"
+    Frames(coords=coords, markers=["1e3", "nan", "0021"], utterance=NAMES, frame=np.arange(8)).save(
+        tmp_path / "frames.npz"
+    )
+    frames = Frames.load(tmp_path / "frames.npz")
+    assert frames.markers.tolist() == ["1e3", "nan", "0021"] and frames.utterance.tolist() == NAMES
+    assert frames.utterance.dtype.kind == "U"
 
 
 def test_read_table_names_the_file_when_it_cannot_read_it(tmp_path):

@@ -1,4 +1,4 @@
-"""Tests of gnome.plots: every figure is checked through the numbers it draws."""
+"""Tests of gnome.figures and gnome.mesh: every figure is checked through the numbers it draws."""
 
 from __future__ import annotations
 
@@ -17,7 +17,20 @@ import pandas as pd
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from gnome import plots
+from gnome.figures.extremes import plot_extremes
+from gnome.figures.layout import plot_marker_layout
+from gnome.figures.marker_error import plot_marker_error, plot_marker_error_map
+from gnome.figures.quality import plot_alignment_residual, plot_availability
+from gnome.figures.style import MODEL_COLORS, MODEL_LABELS, MODEL_ORDER, model_colors, ordered_models, save_figure
+from gnome.figures.sweep import plot_sweep
+from gnome.figures.variance import (
+    PAPER_LABEL,
+    plot_component_variance,
+    plot_cumulative_variance,
+    plot_relative_variance,
+    significant,
+)
+from gnome.mesh import face_mesh, mesh_edges
 from samples import FACE, FACE_MARKERS as MARKERS
 
 # Coordinates are compared after a float round trip through matplotlib (float64 throughout).
@@ -37,7 +50,7 @@ EMA_POSITIONS = np.array(
 )
 
 
-def metrics_table(models=plots.MODEL_ORDER, n_components=6) -> pd.DataFrame:
+def metrics_table(models=MODEL_ORDER, n_components=6) -> pd.DataFrame:
     """Metrics of nested models with known numbers, rows shuffled so order must be restored."""
     rows = []
     for number, model in enumerate(models):
@@ -75,82 +88,21 @@ def bars_by_label(axes) -> dict:
 
 
 def test_model_order_labels_and_colours_are_fixed():
-    assert plots.MODEL_ORDER == ("plain-linear", "guided-linear", "plain-cubic", "guided-cubic")
-    assert set(plots.MODEL_LABELS) == set(plots.MODEL_ORDER)
-    assert plots.MODEL_LABELS["plain-linear"] == "PCA"
-    assert plots.MODEL_LABELS["guided-cubic"] == "gnoME"
-    assert len(set(plots.MODEL_COLORS.values())) == len(plots.MODEL_ORDER)
+    assert MODEL_ORDER == ("plain-linear", "guided-linear", "plain-cubic", "guided-cubic")
+    assert set(MODEL_LABELS) == set(MODEL_ORDER)
+    assert MODEL_LABELS["plain-linear"] == "PCA"
+    assert MODEL_LABELS["guided-cubic"] == "gnoME"
+    assert len(set(MODEL_COLORS.values())) == len(MODEL_ORDER)
 
 
 def test_unknown_models_follow_in_sorted_order_with_further_colours():
     models = ["zeta", "guided-cubic", "alpha", "plain-linear"]
-    assert plots.ordered_models(models) == ["plain-linear", "guided-cubic", "alpha", "zeta"]
-    colours = plots.model_colors(models)
-    assert colours["plain-linear"] == plots.MODEL_COLORS["plain-linear"]
-    assert colours["guided-cubic"] == plots.MODEL_COLORS["guided-cubic"]
+    assert ordered_models(models) == ["plain-linear", "guided-cubic", "alpha", "zeta"]
+    colours = model_colors(models)
+    assert colours["plain-linear"] == MODEL_COLORS["plain-linear"]
+    assert colours["guided-cubic"] == MODEL_COLORS["guided-cubic"]
     assert len(set(colours.values())) == 4
-    assert not {colours["alpha"], colours["zeta"]} & set(plots.MODEL_COLORS.values())
-
-
-# --------------------------------------------------------------------------------------------
-# Mesh
-# --------------------------------------------------------------------------------------------
-
-
-def test_face_mesh_on_a_grid_links_only_neighbours_and_covers_every_point():
-    spacing = 10.0
-    x, z = np.meshgrid(np.arange(6) * spacing, np.arange(5) * spacing)
-    points = np.column_stack([x.ravel(), z.ravel()])
-    triangles = plots.face_mesh(points)
-    edges = plots.mesh_edges(triangles)
-    lengths = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
-    assert lengths.max() <= np.sqrt(2) * spacing + 1e-9
-    assert set(triangles.ravel().tolist()) == set(range(len(points)))
-    # A 6 x 5 grid has 5 x 4 cells of two triangles each.
-    assert len(triangles) == 2 * 5 * 4
-
-
-def test_face_mesh_does_not_bridge_a_concave_gap():
-    # A "C" of grid points: columns 0-1 full height, rows 0-1 and 5-6 full width, a gap between.
-    points = [(i, j) for i in range(7) for j in range(7) if i <= 1 or j <= 1 or j >= 5]
-    points = np.array(points, dtype=float) * 10.0
-    triangles = plots.face_mesh(points)
-    edges = plots.mesh_edges(triangles)
-    lower_arm, upper_arm = points[:, 1] <= 10.0, points[:, 1] >= 50.0
-    across = (lower_arm[edges[:, 0]] & upper_arm[edges[:, 1]]) | (upper_arm[edges[:, 0]] & lower_arm[edges[:, 1]])
-    assert not across.any()
-    centroids = points[triangles].mean(axis=1)
-    assert not np.any((centroids[:, 0] > 20.0) & (centroids[:, 1] > 10.0) & (centroids[:, 1] < 50.0))
-    assert set(triangles.ravel().tolist()) == set(range(len(points)))
-
-
-def test_face_mesh_keeps_an_isolated_marker_on_the_mesh():
-    x, z = np.meshgrid(np.arange(4) * 10.0, np.arange(4) * 10.0)
-    points = np.vstack([np.column_stack([x.ravel(), z.ravel()]), [[15.0, 120.0]]])
-    triangles = plots.face_mesh(points)
-    assert len(points) - 1 in set(triangles.ravel().tolist())
-
-
-def test_mesh_edges_are_unique_and_sorted():
-    edges = plots.mesh_edges(np.array([[2, 0, 1], [1, 2, 3]]))
-    np.testing.assert_array_equal(edges, [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]])
-    assert plots.mesh_edges(np.empty((0, 3), dtype=int)).shape == (0, 2)
-
-
-def test_face_mesh_refuses_bad_points():
-    with pytest.raises(ValueError, match=r"face_mesh: points_2d must have shape \(n_markers, 2\), got \(4, 3\)"):
-        plots.face_mesh(np.zeros((4, 3)))
-    with pytest.raises(ValueError, match="face_mesh: points_2d cannot be triangulated"):
-        plots.face_mesh(np.column_stack([np.arange(5.0), 2 * np.arange(5.0)]))
-    with pytest.raises(ValueError, match="face_mesh: points_2d needs at least 3 points"):
-        plots.face_mesh(np.zeros((2, 2)))
-    with pytest.raises(ValueError, match="face_mesh: points_2d holds duplicate points"):
-        plots.face_mesh(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0]]))
-
-
-def test_mesh_edges_refuses_bad_shape():
-    with pytest.raises(ValueError, match=r"triangles must have shape \(n_triangles, 3\), got \(2, 2\)"):
-        plots.mesh_edges(np.zeros((2, 2), dtype=int))
+    assert not {colours["alpha"], colours["zeta"]} & set(MODEL_COLORS.values())
 
 
 # --------------------------------------------------------------------------------------------
@@ -161,14 +113,16 @@ _SAVE_SCRIPT = textwrap.dedent(
     """
     import json, sys
     import numpy as np, pandas as pd
-    from gnome import plots
+    from gnome.figures.layout import plot_marker_layout
+    from gnome.figures.quality import plot_availability
+    from gnome.figures.style import save_figure
     positions = np.array({positions})
     markers = {markers}
-    figure = plots.plot_marker_layout(positions, markers, {reference})
-    plots.save_figure(figure, sys.argv[1] + ".png", sys.argv[1] + ".svg")
+    figure = plot_marker_layout(positions, markers, {reference})
+    save_figure(figure, sys.argv[1] + ".png", sys.argv[1] + ".svg")
     availability = pd.DataFrame([[1.0, 0.5], [0.25, 0.0]], index=["u1", "u2"], columns=["A", "B"])
-    figure = plots.plot_availability(availability, ["A"], ["u1"])
-    plots.save_figure(figure, sys.argv[1] + "-image.png", sys.argv[1] + "-image.svg")
+    figure = plot_availability(availability, ["A"], ["u1"])
+    save_figure(figure, sys.argv[1] + "-image.png", sys.argv[1] + "-image.svg")
     print(json.dumps({{
         "snakemake": any(name.split(".")[0] == "snakemake" for name in sys.modules),
         "pyplot": "matplotlib.pyplot" in sys.modules,
@@ -207,8 +161,8 @@ def test_save_figure_gives_identical_files_across_processes(tmp_path):
 def test_save_figure_writes_png_at_150_dpi(tmp_path):
     from PIL import Image
 
-    figure = plots.plot_marker_error(metrics_table())
-    plots.save_figure(figure, tmp_path / "sub" / "error.png", tmp_path / "sub" / "error.svg")
+    figure = plot_marker_error(metrics_table())
+    save_figure(figure, tmp_path / "sub" / "error.png", tmp_path / "sub" / "error.svg")
     with Image.open(tmp_path / "sub" / "error.png") as image:
         width, height = image.size
     np.testing.assert_allclose([width, height], np.array(figure.get_size_inches()) * 150, atol=1)
@@ -221,23 +175,23 @@ class _BrokenArtist(matplotlib.artist.Artist):
 
 
 def test_save_figure_leaves_no_file_when_rendering_fails(tmp_path):
-    figure = plots.plot_marker_error(metrics_table())
+    figure = plot_marker_error(metrics_table())
     figure.axes[0].add_artist(_BrokenArtist())
     with pytest.raises(RuntimeError, match="broken artist"):
-        plots.save_figure(figure, tmp_path / "a.png", tmp_path / "a.svg")
+        save_figure(figure, tmp_path / "a.png", tmp_path / "a.svg")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_save_figure_refuses_a_non_figure(tmp_path):
     with pytest.raises(TypeError, match="save_figure: figure must be a matplotlib.figure.Figure, got str"):
-        plots.save_figure("not a figure", tmp_path / "a.png", tmp_path / "a.svg")
+        save_figure("not a figure", tmp_path / "a.png", tmp_path / "a.svg")
     with pytest.raises(ValueError, match="save_figure: png_path and svg_path are the same file"):
-        plots.save_figure(plots.plot_marker_error(metrics_table()), tmp_path / "a", tmp_path / "a")
+        save_figure(plot_marker_error(metrics_table()), tmp_path / "a", tmp_path / "a")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_figures_are_freed_once_unreferenced():
-    figure = plots.plot_cumulative_variance(metrics_table())
+    figure = plot_cumulative_variance(metrics_table())
     reference = weakref.ref(figure)
     del figure
     gc.collect()
@@ -250,7 +204,7 @@ def test_figures_are_freed_once_unreferenced():
 
 
 def test_marker_layout_draws_every_marker_and_marks_references():
-    figure = plots.plot_marker_layout(FACE, MARKERS, REFERENCE)
+    figure = plot_marker_layout(FACE, MARKERS, REFERENCE)
     frontal, profile = figure.axes[:2]
     lines = lines_by_label(frontal)
     reference = lines["head reference"]
@@ -276,19 +230,19 @@ def test_marker_layout_draws_every_marker_and_marks_references():
 
 def test_marker_layout_refuses_unknown_reference_and_shape_mismatch():
     with pytest.raises(ValueError, match="plot_marker_layout: reference marker.*NSB not in markers"):
-        plots.plot_marker_layout(FACE, MARKERS, ["NSB"])
+        plot_marker_layout(FACE, MARKERS, ["NSB"])
     with pytest.raises(
         ValueError, match=r"plot_marker_layout: positions must have shape \(7, 2\) or \(7, 3\), got \(8, 3\)"
     ):
-        plots.plot_marker_layout(FACE, MARKERS[:-1], REFERENCE)
+        plot_marker_layout(FACE, MARKERS[:-1], REFERENCE)
     with pytest.raises(
         ValueError, match=r"plot_marker_layout: positions must have shape \(7, 2\) or \(7, 3\), got \(8, 2\)"
     ):
-        plots.plot_marker_layout(EMA_POSITIONS, EMA_MARKERS[:-1], [])
+        plot_marker_layout(EMA_POSITIONS, EMA_MARKERS[:-1], [])
     with pytest.raises(
         ValueError, match=r"plot_marker_layout: positions must have shape \(8, 2\) or \(8, 3\), got \(8, 4\)"
     ):
-        plots.plot_marker_layout(np.zeros((8, 4)), MARKERS, [])
+        plot_marker_layout(np.zeros((8, 4)), MARKERS, [])
 
 
 def legend_texts(figure) -> list[str]:
@@ -296,7 +250,7 @@ def legend_texts(figure) -> list[str]:
 
 
 def test_marker_layout_of_2d_data_is_one_midsagittal_panel():
-    figure = plots.plot_marker_layout(EMA_POSITIONS, EMA_MARKERS, ["UI"])
+    figure = plot_marker_layout(EMA_POSITIONS, EMA_MARKERS, ["UI"])
     assert len(figure.axes) == 1
     axes = figure.axes[0]
     lines = lines_by_label(axes)
@@ -310,7 +264,7 @@ def test_marker_layout_of_2d_data_is_one_midsagittal_panel():
     assert [line.get_label() for line in axes.get_lines() if "far side" in line.get_label()] == []
     # The mesh is face_mesh over the face markers' own 2-D positions.
     face = np.arange(1, len(EMA_MARKERS))
-    edges = face[plots.mesh_edges(plots.face_mesh(EMA_POSITIONS[face]))]
+    edges = face[mesh_edges(face_mesh(EMA_POSITIONS[face]))]
     mesh = next(collection for collection in axes.collections if collection.get_label() == "_mesh")
     np.testing.assert_allclose(np.array(mesh.get_segments()), EMA_POSITIONS[edges], atol=ATOL)
     assert axes.get_title() == "midsagittal"
@@ -325,7 +279,7 @@ def test_marker_layout_of_2d_data_is_one_midsagittal_panel():
 
 @pytest.mark.parametrize("positions", [FACE, EMA_POSITIONS], ids=["3-D", "2-D"])
 def test_marker_layout_without_reference_markers(positions):
-    figure = plots.plot_marker_layout(positions, MARKERS, [])
+    figure = plot_marker_layout(positions, MARKERS, [])
     for axes in figure.axes:
         face = lines_by_label(axes)["face marker"]
         far = [line for line in axes.get_lines() if line.get_label() == "_face marker (far side)"]
@@ -344,15 +298,15 @@ def extremes_input():
     lips = np.zeros_like(neutral)
     lips[[3, 4], 1] = 5.0
     extremes = [("jaw", neutral - jaw, neutral + jaw), ("lip protrusion", neutral - lips, neutral + 2 * lips)]
-    triangles = plots.face_mesh(neutral[:, [0, 2]])
+    triangles = face_mesh(neutral[:, [0, 2]])
     return neutral, extremes, triangles
 
 
 def test_extremes_draw_the_given_positions_in_every_row():
     neutral, extremes, triangles = extremes_input()
-    figure = plots.plot_extremes(neutral, extremes, triangles, title="test model")
+    figure = plot_extremes(neutral, extremes, triangles, title="test model")
     assert len(figure.axes) == 2 * len(extremes)
-    edges = plots.mesh_edges(triangles)
+    edges = mesh_edges(triangles)
     for row, (name, low, high) in enumerate(extremes):
         for column, view in enumerate([(0, 2), (1, 2)]):
             axes = figure.axes[2 * row + column]
@@ -379,14 +333,14 @@ def test_extremes_refuse_mismatched_shapes():
     neutral, extremes, triangles = extremes_input()
     extremes[1] = ("lip protrusion", extremes[1][1], extremes[1][2][:-1])
     with pytest.raises(ValueError, match=r"plot_extremes: extremes\[1\] \('lip protrusion'\) high must have shape \(8, 3\), got \(7, 3\)"):
-        plots.plot_extremes(neutral, extremes, triangles, title="t")
+        plot_extremes(neutral, extremes, triangles, title="t")
     with pytest.raises(ValueError, match=r"plot_extremes: triangles must index markers 0\.\.7"):
-        plots.plot_extremes(neutral, extremes[:1], np.array([[0, 1, 8]]), title="t")
+        plot_extremes(neutral, extremes[:1], np.array([[0, 1, 8]]), title="t")
     with pytest.raises(ValueError, match="plot_extremes: extremes is empty"):
-        plots.plot_extremes(neutral, [], triangles, title="t")
+        plot_extremes(neutral, [], triangles, title="t")
     shape = r"\(n_markers, 2\) or \(n_markers, 3\), got \(8, 4\)"
     with pytest.raises(ValueError, match=rf"plot_extremes: neutral must have shape {shape}"):
-        plots.plot_extremes(np.zeros((8, 4)), extremes, triangles, title="t")
+        plot_extremes(np.zeros((8, 4)), extremes, triangles, title="t")
 
 
 def extremes_input_2d():
@@ -400,14 +354,14 @@ def extremes_input_2d():
     lips[[2, 3], 0] = 4.0
     extremes = [("jaw", neutral - jaw, neutral + jaw), ("tongue front", neutral - tongue, neutral + 2 * tongue),
                 ("lip protrusion", neutral - lips, neutral + lips)]
-    return neutral, extremes, plots.face_mesh(neutral)
+    return neutral, extremes, face_mesh(neutral)
 
 
 def test_extremes_of_2d_data_draw_one_midsagittal_panel_per_row():
     neutral, extremes, triangles = extremes_input_2d()
-    figure = plots.plot_extremes(neutral, extremes, triangles, title="EMA model")
+    figure = plot_extremes(neutral, extremes, triangles, title="EMA model")
     assert len(figure.axes) == len(extremes)
-    edges = plots.mesh_edges(triangles)
+    edges = mesh_edges(triangles)
     for row, (name, low, high) in enumerate(extremes):
         axes = figure.axes[row]
         collections = {collection.get_label(): collection for collection in axes.collections}
@@ -433,7 +387,7 @@ def test_extremes_of_2d_data_refuse_3d_extremes():
     extremes[0] = ("jaw", extremes[0][1], np.zeros((8, 3)))
     message = r"plot_extremes: extremes\[0\] \('jaw'\) high must have shape \(8, 2\), got \(8, 3\)"
     with pytest.raises(ValueError, match=message):
-        plots.plot_extremes(neutral, extremes, triangles, title="t")
+        plot_extremes(neutral, extremes, triangles, title="t")
 
 
 # --------------------------------------------------------------------------------------------
@@ -447,56 +401,56 @@ def expected(metrics: pd.DataFrame, model: str, column: str) -> np.ndarray:
 
 def test_cumulative_variance_lines_are_percent_in_component_order():
     metrics = metrics_table()
-    figure = plots.plot_cumulative_variance(metrics)
+    figure = plot_cumulative_variance(metrics)
     axes = figure.axes[0]
     lines = lines_by_label(axes)
-    assert list(lines) == [plots.MODEL_LABELS[model] for model in plots.MODEL_ORDER]
-    for model in plots.MODEL_ORDER:
-        line = lines[plots.MODEL_LABELS[model]]
+    assert list(lines) == [MODEL_LABELS[model] for model in MODEL_ORDER]
+    for model in MODEL_ORDER:
+        line = lines[MODEL_LABELS[model]]
         np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 7))
         np.testing.assert_allclose(line.get_ydata(), 100 * expected(metrics, model, "variance_explained"), atol=ATOL)
-        assert matplotlib.colors.same_color(line.get_color(), plots.MODEL_COLORS[model])
+        assert matplotlib.colors.same_color(line.get_color(), MODEL_COLORS[model])
     assert "%" in axes.get_ylabel() and "components" in axes.get_xlabel()
 
 
 def test_extra_models_are_drawn_last_with_their_own_colour():
     metrics = metrics_table(models=("guided-cubic", "zz-other", "plain-linear"))
-    lines = lines_by_label(plots.plot_cumulative_variance(metrics).axes[0])
+    lines = lines_by_label(plot_cumulative_variance(metrics).axes[0])
     assert list(lines) == ["PCA", "gnoME", "zz-other"]
     assert not matplotlib.colors.same_color(lines["zz-other"].get_color(), lines["PCA"].get_color())
 
 
 def test_marker_error_lines_equal_the_input():
     metrics = metrics_table()
-    axes = plots.plot_marker_error(metrics).axes[0]
+    axes = plot_marker_error(metrics).axes[0]
     lines = lines_by_label(axes)
-    for model in plots.MODEL_ORDER:
+    for model in MODEL_ORDER:
         np.testing.assert_allclose(
-            lines[plots.MODEL_LABELS[model]].get_ydata(), expected(metrics, model, "mean_marker_error_mm"), atol=ATOL
+            lines[MODEL_LABELS[model]].get_ydata(), expected(metrics, model, "mean_marker_error_mm"), atol=ATOL
         )
     assert "(mm)" in axes.get_ylabel()
 
 
 def test_marker_error_noise_floor_is_a_dashed_line_at_the_value():
     metrics = metrics_table()
-    axes = plots.plot_marker_error(metrics, noise_floor_mm=0.8).axes[0]
+    axes = plot_marker_error(metrics, noise_floor_mm=0.8).axes[0]
     lines = lines_by_label(axes)
     floor = lines["noise floor (0.80 mm)"]
     np.testing.assert_allclose(floor.get_ydata(), [0.8, 0.8], atol=ATOL)
     assert floor.get_linestyle() == "--"
     assert "noise floor (0.80 mm)" in [text.get_text() for text in axes.get_legend().get_texts()]
     # The model lines are those of the figure without a noise floor.
-    for model in plots.MODEL_ORDER:
+    for model in MODEL_ORDER:
         np.testing.assert_allclose(
-            lines[plots.MODEL_LABELS[model]].get_ydata(), expected(metrics, model, "mean_marker_error_mm"), atol=ATOL
+            lines[MODEL_LABELS[model]].get_ydata(), expected(metrics, model, "mean_marker_error_mm"), atol=ATOL
         )
 
 
 def test_marker_error_without_noise_floor_is_unchanged(tmp_path):
-    axes = plots.plot_marker_error(metrics_table()).axes[0]
+    axes = plot_marker_error(metrics_table()).axes[0]
     assert [line for line in axes.get_lines() if line.get_linestyle() == "--"] == []
-    plots.save_figure(plots.plot_marker_error(metrics_table()), tmp_path / "a.png", tmp_path / "a.svg")
-    plots.save_figure(plots.plot_marker_error(metrics_table(), noise_floor_mm=None), tmp_path / "b.png",
+    save_figure(plot_marker_error(metrics_table()), tmp_path / "a.png", tmp_path / "a.svg")
+    save_figure(plot_marker_error(metrics_table(), noise_floor_mm=None), tmp_path / "b.png",
                       tmp_path / "b.svg")
     assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()
 
@@ -504,7 +458,7 @@ def test_marker_error_without_noise_floor_is_unchanged(tmp_path):
 @pytest.mark.parametrize("value", [-0.1, float("nan"), float("inf"), "thin"])
 def test_marker_error_refuses_a_bad_noise_floor(value):
     with pytest.raises(ValueError, match="plot_marker_error: noise_floor_mm must be a finite number >= 0"):
-        plots.plot_marker_error(metrics_table(), noise_floor_mm=value)
+        plot_marker_error(metrics_table(), noise_floor_mm=value)
 
 
 #: Mean error per marker (mm) of one model, in the order of MARKERS.
@@ -516,7 +470,7 @@ def error_scatter(axes):
 
 
 def test_marker_error_map_draws_each_marker_at_its_position_coloured_and_sized_by_its_error():
-    figure = plots.plot_marker_error_map(FACE, MARKER_ERRORS, MARKERS, title="gnoME, 6 components")
+    figure = plot_marker_error_map(FACE, MARKER_ERRORS, MARKERS, title="gnoME, 6 components")
     frontal, profile, colorbar = figure.axes
     for axes, view in ((frontal, [0, 2]), (profile, [1, 2])):
         scatter = error_scatter(axes)
@@ -541,7 +495,7 @@ def test_marker_error_map_draws_each_marker_at_its_position_coloured_and_sized_b
 
 
 def test_marker_error_map_of_2d_data_is_one_midsagittal_panel():
-    figure = plots.plot_marker_error_map(EMA_POSITIONS, MARKER_ERRORS, EMA_MARKERS, title="EMA")
+    figure = plot_marker_error_map(EMA_POSITIONS, MARKER_ERRORS, EMA_MARKERS, title="EMA")
     panel, colorbar = figure.axes
     scatter = error_scatter(panel)
     np.testing.assert_allclose(scatter.get_offsets(), EMA_POSITIONS, atol=ATOL)
@@ -555,7 +509,7 @@ def test_marker_error_map_of_2d_data_is_one_midsagittal_panel():
 
 
 def test_marker_error_map_with_all_errors_zero_draws_equal_circles():
-    scatter = error_scatter(plots.plot_marker_error_map(FACE, np.zeros(8), MARKERS, title="t").axes[0])
+    scatter = error_scatter(plot_marker_error_map(FACE, np.zeros(8), MARKERS, title="t").axes[0])
     np.testing.assert_allclose(scatter.get_array(), 0.0)
     assert len(set(scatter.get_sizes().tolist())) == 1
 
@@ -563,47 +517,47 @@ def test_marker_error_map_with_all_errors_zero_draws_equal_circles():
 def test_marker_error_map_refuses_bad_input():
     function = "plot_marker_error_map"
     with pytest.raises(ValueError, match=rf"{function}: errors must have shape \(8,\), one per marker, got \(7,\)"):
-        plots.plot_marker_error_map(FACE, MARKER_ERRORS[:-1], MARKERS, title="t")
+        plot_marker_error_map(FACE, MARKER_ERRORS[:-1], MARKERS, title="t")
     with pytest.raises(ValueError, match=rf"{function}: errors must have shape \(8,\), one per marker, got \(8, 1\)"):
-        plots.plot_marker_error_map(FACE, MARKER_ERRORS[:, None], MARKERS, title="t")
+        plot_marker_error_map(FACE, MARKER_ERRORS[:, None], MARKERS, title="t")
     with pytest.raises(ValueError, match=rf"{function}: positions must have shape \(8, 2\) or \(8, 3\), got \(8, 4\)"):
-        plots.plot_marker_error_map(np.zeros((8, 4)), MARKER_ERRORS, MARKERS, title="t")
+        plot_marker_error_map(np.zeros((8, 4)), MARKER_ERRORS, MARKERS, title="t")
     with pytest.raises(ValueError, match=rf"{function}: positions must have shape \(7, 2\) or \(7, 3\), got \(8, 3\)"):
-        plots.plot_marker_error_map(FACE, MARKER_ERRORS[:-1], MARKERS[:-1], title="t")
+        plot_marker_error_map(FACE, MARKER_ERRORS[:-1], MARKERS[:-1], title="t")
     nan = MARKER_ERRORS.copy()
     nan[3] = np.nan
     with pytest.raises(ValueError, match=rf"{function}: errors must be finite; entries \[3\] hold NaN"):
-        plots.plot_marker_error_map(FACE, nan, MARKERS, title="t")
+        plot_marker_error_map(FACE, nan, MARKERS, title="t")
     negative = MARKER_ERRORS.copy()
     negative[5] = -0.2
     with pytest.raises(ValueError, match=rf"{function}: errors must be >= 0 \(mm\); entries \[5\] are negative"):
-        plots.plot_marker_error_map(FACE, negative, MARKERS, title="t")
+        plot_marker_error_map(FACE, negative, MARKERS, title="t")
     with pytest.raises(ValueError, match=rf"{function}: markers must be unique, repeated: FHL"):
-        plots.plot_marker_error_map(FACE, MARKER_ERRORS, ["FHL"] * 2 + MARKERS[2:], title="t")
+        plot_marker_error_map(FACE, MARKER_ERRORS, ["FHL"] * 2 + MARKERS[2:], title="t")
 
 
 def test_component_variance_bar_heights_are_percent_of_components_5_and_6():
     metrics = metrics_table()
-    axes = plots.plot_component_variance(metrics).axes[0]
+    axes = plot_component_variance(metrics).axes[0]
     bars = bars_by_label(axes)
-    assert list(bars) == [plots.MODEL_LABELS[model] for model in plots.MODEL_ORDER]
-    for model in plots.MODEL_ORDER:
-        heights = [patch.get_height() for patch in bars[plots.MODEL_LABELS[model]].patches]
+    assert list(bars) == [MODEL_LABELS[model] for model in MODEL_ORDER]
+    for model in MODEL_ORDER:
+        heights = [patch.get_height() for patch in bars[MODEL_LABELS[model]].patches]
         np.testing.assert_allclose(heights, 100 * expected(metrics, model, "component_variance")[[4, 5]], atol=ATOL)
     assert [label.get_text() for label in axes.get_xticklabels()] == ["5", "6"]
 
 
 def test_component_variance_refuses_absent_components():
     with pytest.raises(ValueError, match=r"plot_component_variance: components \[9\] are not in metrics"):
-        plots.plot_component_variance(metrics_table(), components=(5, 9))
+        plot_component_variance(metrics_table(), components=(5, 9))
 
 
 def test_relative_variance_bars_and_half_line():
     metrics = metrics_table()
-    axes = plots.plot_relative_variance(metrics).axes[0]
+    axes = plot_relative_variance(metrics).axes[0]
     bars = bars_by_label(axes)
-    for model in plots.MODEL_ORDER:
-        heights = [patch.get_height() for patch in bars[plots.MODEL_LABELS[model]].patches]
+    for model in MODEL_ORDER:
+        heights = [patch.get_height() for patch in bars[MODEL_LABELS[model]].patches]
         np.testing.assert_allclose(heights, 100 * expected(metrics, model, "relative_variance"), atol=ATOL)
     half = [line for line in axes.get_lines() if line.get_linestyle() == "--"]
     assert len(half) == 1
@@ -614,25 +568,25 @@ def test_metrics_given_in_percent_are_refused():
     metrics = metrics_table()
     metrics["variance_explained"] *= 100
     with pytest.raises(ValueError, match="plot_cumulative_variance: column 'variance_explained' must hold fractions"):
-        plots.plot_cumulative_variance(metrics)
+        plot_cumulative_variance(metrics)
 
 
 def test_duplicate_metric_rows_are_refused():
     metrics = metrics_table()
     metrics = pd.concat([metrics, metrics.iloc[:1]])
     with pytest.raises(ValueError, match="plot_marker_error: metrics has more than one row for model"):
-        plots.plot_marker_error(metrics)
+        plot_marker_error(metrics)
 
 
 @pytest.mark.parametrize(
     ("function", "column"),
     [
-        (plots.plot_cumulative_variance, "variance_explained"),
-        (plots.plot_component_variance, "component_variance"),
-        (plots.plot_relative_variance, "relative_variance"),
-        (plots.plot_marker_error, "mean_marker_error_mm"),
-        (plots.plot_marker_error, "components"),
-        (plots.plot_cumulative_variance, "model"),
+        (plot_cumulative_variance, "variance_explained"),
+        (plot_component_variance, "component_variance"),
+        (plot_relative_variance, "relative_variance"),
+        (plot_marker_error, "mean_marker_error_mm"),
+        (plot_marker_error, "components"),
+        (plot_cumulative_variance, "model"),
     ],
 )
 def test_missing_metric_columns_are_named(function, column):
@@ -652,7 +606,7 @@ def availability_input():
 
 def test_availability_heatmap_holds_the_values_and_marks_dropped_ones():
     availability = availability_input()
-    figure = plots.plot_availability(availability, ["NOS", "ULC"], ["u1", "u2", "u3"])
+    figure = plot_availability(availability, ["NOS", "ULC"], ["u1", "u2", "u3"])
     axes = figure.axes[0]
     image = axes.get_images()[0]
     drawn = np.ma.filled(image.get_array().astype(float), np.nan)
@@ -671,7 +625,7 @@ def test_availability_stays_readable_for_100_utterances_and_30_markers():
     values = np.linspace(0, 1, 100 * 30).reshape(100, 30)
     availability = pd.DataFrame(values, index=[f"utt{i:03d}" for i in range(100)],
                                 columns=[f"M{j:02d}" for j in range(30)])
-    figure = plots.plot_availability(availability, availability.columns[:27], availability.index[:90])
+    figure = plot_availability(availability, availability.columns[:27], availability.index[:90])
     width, height = figure.get_size_inches()
     # At least one tick label's height (6 pt) per utterance row, within a page.
     assert height * 72 * 0.8 / 100 >= 6 * 0.9
@@ -680,11 +634,11 @@ def test_availability_stays_readable_for_100_utterances_and_30_markers():
 
 def test_availability_refuses_unknown_kept_names():
     with pytest.raises(ValueError, match="plot_availability: kept_markers CHN not in the columns of availability"):
-        plots.plot_availability(availability_input(), ["CHN"], ["u1"])
+        plot_availability(availability_input(), ["CHN"], ["u1"])
     with pytest.raises(ValueError, match="plot_availability: kept_utterances u9 not in the index of availability"):
-        plots.plot_availability(availability_input(), ["NOS"], ["u9"])
+        plot_availability(availability_input(), ["NOS"], ["u9"])
     with pytest.raises(ValueError, match="plot_availability: availability must hold fractions 0..1"):
-        plots.plot_availability(availability_input() * 100, ["NOS"], ["u1"])
+        plot_availability(availability_input() * 100, ["NOS"], ["u1"])
 
 
 def residual_input():
@@ -700,7 +654,7 @@ def residual_input():
 
 def test_alignment_residual_draws_frames_in_order_with_threshold_and_summary():
     residual = residual_input()
-    figure = plots.plot_alignment_residual(residual, threshold_mm=0.2)
+    figure = plot_alignment_residual(residual, threshold_mm=0.2)
     series, histogram = figure.axes[:2]
     line = lines_by_label(series)["residual"]
     order = residual.assign(first=residual["utterance"].map({"b": 0, "a": 1})).sort_values(["first", "frame"])
@@ -722,11 +676,11 @@ def test_alignment_residual_draws_frames_in_order_with_threshold_and_summary():
 
 def test_alignment_residual_refuses_missing_columns_and_bad_threshold():
     with pytest.raises(ValueError, match=r"plot_alignment_residual: residual is missing column\(s\) 'rms_mm'"):
-        plots.plot_alignment_residual(residual_input().drop(columns="rms_mm"))
+        plot_alignment_residual(residual_input().drop(columns="rms_mm"))
     with pytest.raises(ValueError, match="plot_alignment_residual: threshold_mm must be a finite number"):
-        plots.plot_alignment_residual(residual_input(), threshold_mm=-1.0)
+        plot_alignment_residual(residual_input(), threshold_mm=-1.0)
     with pytest.raises(ValueError, match="plot_alignment_residual: residual has more than one row"):
-        plots.plot_alignment_residual(pd.concat([residual_input(), residual_input().iloc[:1]]))
+        plot_alignment_residual(pd.concat([residual_input(), residual_input().iloc[:1]]))
 
 
 # --------------------------------------------------------------------------------------------
@@ -740,31 +694,31 @@ def test_alignment_residual_refuses_missing_columns_and_bad_threshold():
      (0.000123456, "0.000123"), (0.0, "0.00"), (-0.04567, "-0.0457")],
 )
 def test_significant_keeps_three_digits_and_trailing_zeros(value, text):
-    assert plots.significant(value) == text
+    assert significant(value) == text
 
 
 def test_component_variance_bar_labels_are_the_heights_at_three_significant_digits():
     metrics = metrics_table()
-    axes = plots.plot_component_variance(metrics).axes[0]
+    axes = plot_component_variance(metrics).axes[0]
     shown = [text.get_text() for text in axes.texts]
-    wanted = [plots.significant(100 * value)
-              for model in plots.MODEL_ORDER for value in expected(metrics, model, "component_variance")[[4, 5]]]
+    wanted = [significant(100 * value)
+              for model in MODEL_ORDER for value in expected(metrics, model, "component_variance")[[4, 5]]]
     assert shown == wanted
     # Three significant digits, trailing zeros kept ("2.60", not "2.6").
     first = 100 * expected(metrics, "plain-linear", "component_variance")[4]
-    assert shown[0] == plots.significant(first) and len(shown[0].replace(".", "").lstrip("0")) == 3
+    assert shown[0] == significant(first) and len(shown[0].replace(".", "").lstrip("0")) == 3
 
 
 def test_cumulative_variance_has_a_panel_of_differences_from_pca_in_points():
     metrics = metrics_table()
-    figure = plots.plot_cumulative_variance(metrics)
+    figure = plot_cumulative_variance(metrics)
     assert len(figure.axes) == 2
     difference = figure.axes[1]
     lines = lines_by_label(difference)
-    assert list(lines) == [plots.MODEL_LABELS[model] for model in plots.MODEL_ORDER[1:]]
+    assert list(lines) == [MODEL_LABELS[model] for model in MODEL_ORDER[1:]]
     pca = expected(metrics, "plain-linear", "variance_explained")
-    for model in plots.MODEL_ORDER[1:]:
-        line = lines[plots.MODEL_LABELS[model]]
+    for model in MODEL_ORDER[1:]:
+        line = lines[MODEL_LABELS[model]]
         np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 7))
         np.testing.assert_allclose(line.get_ydata(), 100 * (expected(metrics, model, "variance_explained") - pca),
                                    atol=ATOL)
@@ -777,35 +731,35 @@ def test_cumulative_variance_has_a_panel_of_differences_from_pca_in_points():
 def test_cumulative_variance_differences_use_only_components_pca_has():
     metrics = metrics_table()
     metrics = metrics[~((metrics["model"] == "plain-linear") & (metrics["components"] == 6))]
-    line = lines_by_label(plots.plot_cumulative_variance(metrics).axes[1])["gnoME"]
+    line = lines_by_label(plot_cumulative_variance(metrics).axes[1])["gnoME"]
     np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 6))
 
 
 def test_cumulative_variance_without_pca_has_no_difference_panel():
-    figure = plots.plot_cumulative_variance(metrics_table(models=("guided-linear", "guided-cubic")))
+    figure = plot_cumulative_variance(metrics_table(models=("guided-linear", "guided-cubic")))
     assert len(figure.axes) == 1
 
 
 def test_relative_variance_marks_the_papers_values():
     metrics = metrics_table()
-    axes = plots.plot_relative_variance(metrics).axes[0]
-    paper = lines_by_label(axes)[plots.PAPER_LABEL]
+    axes = plot_relative_variance(metrics).axes[0]
+    paper = lines_by_label(axes)[PAPER_LABEL]
     # Figure 6 of the paper: about 60, 60, 34, 25, 25 and 25 % for components 1 to 6.
     np.testing.assert_allclose(paper.get_ydata(), [60.0, 60.0, 34.0, 25.0, 25.0, 25.0], atol=ATOL)
     np.testing.assert_array_equal(paper.get_xdata(), np.arange(6))
     assert paper.get_linestyle() == "None"
-    assert plots.PAPER_LABEL in [text.get_text() for text in axes.get_legend().get_texts()]
+    assert PAPER_LABEL in [text.get_text() for text in axes.get_legend().get_texts()]
 
 
 def test_relative_variance_marks_only_components_in_the_metrics_and_none_on_request():
     metrics = metrics_table(n_components=3)
-    paper = lines_by_label(plots.plot_relative_variance(metrics).axes[0])[plots.PAPER_LABEL]
+    paper = lines_by_label(plot_relative_variance(metrics).axes[0])[PAPER_LABEL]
     np.testing.assert_allclose(paper.get_ydata(), [60.0, 60.0, 34.0], atol=ATOL)
-    assert plots.PAPER_LABEL not in lines_by_label(plots.plot_relative_variance(metrics, paper=None).axes[0])
+    assert PAPER_LABEL not in lines_by_label(plot_relative_variance(metrics, paper=None).axes[0])
     with pytest.raises(ValueError, match="plot_relative_variance: paper must map component numbers to fractions"):
-        plots.plot_relative_variance(metrics, paper={1: 60.0})
+        plot_relative_variance(metrics, paper={1: 60.0})
     with pytest.raises(ValueError, match="plot_relative_variance: paper must map component numbers to fractions"):
-        plots.plot_relative_variance(metrics, paper={"first": 0.6})
+        plot_relative_variance(metrics, paper={"first": 0.6})
 
 
 def _simulated_face():
@@ -821,7 +775,7 @@ def _simulated_face():
 @pytest.mark.parametrize("sample", ["small face", "simulated face"])
 def test_marker_error_map_labels_are_clear_of_every_other_circle(sample):
     positions, errors, names = (FACE, MARKER_ERRORS, MARKERS) if sample == "small face" else _simulated_face()
-    figure = plots.plot_marker_error_map(positions, errors, names, title="t")
+    figure = plot_marker_error_map(positions, errors, names, title="t")
     canvas = FigureCanvasAgg(figure)
     canvas.draw()
     renderer = canvas.get_renderer()
@@ -852,22 +806,22 @@ def _figures_the_workflow_draws():
               mean_marker_error_mm=2.0 - 0.2 * k) for guide_set in ("paper", "lips first") for k in range(1, 7)]
     )
     return {
-        "fig1 marker layout": lambda: plots.plot_marker_layout(FACE, MARKERS, REFERENCE),
-        "fig1 marker layout 2-D": lambda: plots.plot_marker_layout(EMA_POSITIONS, EMA_MARKERS, ["UI"]),
-        "fig3 extremes": lambda: plots.plot_extremes(neutral, extremes, triangles, title="gnoME: extremes"),
-        "fig3 extremes 2-D": lambda: plots.plot_extremes(neutral_2d, extremes_2d, triangles_2d, title="EMA"),
-        "fig4 variance explained": lambda: plots.plot_cumulative_variance(metrics),
-        "fig5 component variance": lambda: plots.plot_component_variance(metrics),
-        "fig6 relative variance": lambda: plots.plot_relative_variance(metrics),
-        "fig7 marker error": lambda: plots.plot_marker_error(metrics, noise_floor_mm=0.3),
-        "availability": lambda: plots.plot_availability(availability_input(), ["NOS", "ULC"], ["u1", "u2"]),
-        "alignment residual": lambda: plots.plot_alignment_residual(residual_input(), threshold_mm=0.2),
-        "marker error map": lambda: plots.plot_marker_error_map(
+        "fig1 marker layout": lambda: plot_marker_layout(FACE, MARKERS, REFERENCE),
+        "fig1 marker layout 2-D": lambda: plot_marker_layout(EMA_POSITIONS, EMA_MARKERS, ["UI"]),
+        "fig3 extremes": lambda: plot_extremes(neutral, extremes, triangles, title="gnoME: extremes"),
+        "fig3 extremes 2-D": lambda: plot_extremes(neutral_2d, extremes_2d, triangles_2d, title="EMA"),
+        "fig4 variance explained": lambda: plot_cumulative_variance(metrics),
+        "fig5 component variance": lambda: plot_component_variance(metrics),
+        "fig6 relative variance": lambda: plot_relative_variance(metrics),
+        "fig7 marker error": lambda: plot_marker_error(metrics, noise_floor_mm=0.3),
+        "availability": lambda: plot_availability(availability_input(), ["NOS", "ULC"], ["u1", "u2"]),
+        "alignment residual": lambda: plot_alignment_residual(residual_input(), threshold_mm=0.2),
+        "marker error map": lambda: plot_marker_error_map(
             positions, errors, names, title="guided-cubic: mean error per marker, 6 components"),
-        "marker error map small": lambda: plots.plot_marker_error_map(FACE, MARKER_ERRORS, MARKERS, title="t"),
-        "marker error map 2-D": lambda: plots.plot_marker_error_map(EMA_POSITIONS, MARKER_ERRORS, EMA_MARKERS,
+        "marker error map small": lambda: plot_marker_error_map(FACE, MARKER_ERRORS, MARKERS, title="t"),
+        "marker error map 2-D": lambda: plot_marker_error_map(EMA_POSITIONS, MARKER_ERRORS, EMA_MARKERS,
                                                                      title="EMA"),
-        "sweep": lambda: plots.plot_sweep(sweep, by="guide_set", fixed={"alignment": "kabsch", "degree": 3}),
+        "sweep": lambda: plot_sweep(sweep, by="guide_set", fixed={"alignment": "kabsch", "degree": 3}),
     }
 
 
@@ -906,6 +860,6 @@ def test_no_text_of_any_figure_extends_beyond_the_canvas(name, dpi):
 
 
 def test_the_canvas_check_finds_a_clipped_title():
-    figure = plots.plot_marker_error(metrics_table())
+    figure = plot_marker_error(metrics_table())
     figure.axes[0].set_title("a title far too long for the figure " * 4)
     assert any("a title far too long" in problem for problem in texts_beyond_the_canvas(figure, 150))

@@ -6,8 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gnome.io import Recording, write_trc
-from gnome.study import read_session
+from gnome.io import write_trc
+from gnome.recording import Recording
+from gnome.reading import read_session
 
 HASKINS = Path(__file__).resolve().parents[3] / "shared" / "data" / "haskins-ieee-ema"
 

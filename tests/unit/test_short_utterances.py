@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from gnome.clean import DEFAULT_MIN_UTTERANCE_FRAMES, clean_session, select_complete
-from gnome.io import Recording
+from gnome.clean import DEFAULT_MIN_UTTERANCE_FRAMES, clean_session
+from gnome.recording import Recording
+from gnome.selection import select_complete
 
 MARKERS = ["A", "B", "C"]
 

@@ -8,8 +8,11 @@ import pandas as pd
 import pytest
 import yaml
 
-from gnome.evaluate import match_truth, model_metrics, paper_claims, truth_correlations
-from gnome.study import MODEL_KINDS, evaluate_combination, fit_study_model, make_folds, with_shares
+from gnome.claims import paper_claims
+from gnome.evaluate import match_truth, model_metrics, truth_correlations, with_shares
+from gnome.folds import make_folds
+from gnome.specs import MODEL_KINDS, fit_study_model
+from gnome.validation import evaluate_combination
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = yaml.safe_load((REPO / "config.yaml").read_text())

@@ -3,7 +3,8 @@
 import numpy as np
 import pandas as pd
 import pytest
-from gnome.files import save_frames, write_csv
+from gnome.files import write_csv
+from gnome.frames import Frames
 from gnome.summary import report_path, run_summary
 
 
@@ -17,9 +18,8 @@ def write_session(results, *, heldout_holds, heldout_numbers, heldout_note):
         ]
     )
     write_csv(selection, results / "clean/selection.csv")
-    save_frames(
-        results / "aligned/frames.npz", coords=np.zeros((7, 2, 3)), markers=["TT", "TB"],
-        utterance=["0021"] * 7, frame=np.arange(7),
+    Frames(coords=np.zeros((7, 2, 3)), markers=["TT", "TB"], utterance=["0021"] * 7, frame=np.arange(7)).save(
+        results / "aligned/frames.npz"
     )
     metrics = pd.DataFrame(
         {

@@ -1,4 +1,9 @@
-"""Tests of gnome.synth: the simulated speaker."""
+"""Tests of gnome.synth: the simulated speakers.
+
+Most tests describe the easy speaker (the articulatory model plus white noise), asked for by
+name so that they hold whichever speaker the config's default is; the calibrated speaker's
+tests are at the end, its calibration in test_calibration.py.
+"""
 
 from __future__ import annotations
 
@@ -32,6 +37,7 @@ from gnome.synth import (
 NOISE_MM = 0.15
 GOOD_MARKERS = [label for label in MARKERS if label not in BAD_MARKERS]
 SMALL = dict(
+    speaker="easy",
     vowels=("a", "u"),
     consonants=("p", "sh", "t"),
     reliable_vowels=("a", "u"),
@@ -41,7 +47,7 @@ SMALL = dict(
 
 @pytest.fixture(scope="module")
 def corpus():
-    return simulate_corpus()
+    return simulate_corpus(speaker="easy")
 
 
 def gap_runs(missing: np.ndarray) -> list[tuple[int, int]]:
@@ -102,8 +108,8 @@ def test_face_is_placed_in_the_lab(corpus):
 
 
 def test_same_seed_gives_the_same_bytes(tmp_path):
-    first = write_corpus(simulate_corpus(), tmp_path / "one", tmp_path / "one" / "truth.csv")
-    second = write_corpus(simulate_corpus(), tmp_path / "two", tmp_path / "two" / "truth.csv")
+    first = write_corpus(simulate_corpus(speaker="easy"), tmp_path / "one", tmp_path / "one" / "truth.csv")
+    second = write_corpus(simulate_corpus(speaker="easy"), tmp_path / "two", tmp_path / "two" / "truth.csv")
     assert [p.name for p in first] == [f"{u}.c3d" for u in utterance_ids(synth.VOWELS, synth.CONSONANTS)]
     for path_one, path_two in zip(first, second, strict=True):
         assert path_one.read_bytes() == path_two.read_bytes(), path_one.name
@@ -314,10 +320,9 @@ def test_phonetic_targets(corpus):
 
 
 def test_rate_sets_time_not_frames():
-    slow = simulate_corpus(
-        rate_hz=200.0, vowels=("a",), consonants=("p",), reliable_vowels=(), reliable_consonants=()
-    )
-    normal = simulate_corpus(vowels=("a",), consonants=("p",), reliable_vowels=(), reliable_consonants=())
+    one = dict(speaker="easy", vowels=("a",), consonants=("p",), reliable_vowels=(), reliable_consonants=())
+    slow = simulate_corpus(rate_hz=200.0, **one)
+    normal = simulate_corpus(**one)
     assert slow.recordings["a-p-a"].rate_hz == 200.0
     assert abs(slow.recordings["a-p-a"].n_frames - 2 * normal.recordings["a-p-a"].n_frames) <= 5
 
@@ -342,6 +347,7 @@ def test_rate_sets_time_not_frames():
         (dict(noise_mm=-0.1), "noise_mm must be a non-negative number of mm, got -0.1"),
         (dict(rate_hz=0), "rate_hz must be a positive number of frames per second, got 0"),
         (dict(seed=-1), "seed must be a non-negative integer, got -1"),
+        (dict(speaker="hard"), "speaker must be one of calibrated, easy, got 'hard'"),
     ],
 )
 def test_bad_arguments_are_refused(arguments, message):
@@ -352,3 +358,101 @@ def test_bad_arguments_are_refused(arguments, message):
 def test_articulate_refuses_wrong_shape():
     with pytest.raises(ValueError, match=r"articulators must have shape \(n_frames, 7\).*got shape \(4, 6\)"):
         articulate(np.zeros((4, 6)))
+
+
+# ------------------------------------------------------------------- speakers
+
+
+def test_the_easy_speaker_is_the_speaker_of_earlier_releases():
+    # Values the simulator gave before speakers were named: tests and sessions that need the
+    # easy speaker get the same numbers (to rounding) by asking for it.
+    corpus = simulate_corpus(**SMALL)
+    coords = corpus.recordings["u-sh-u"].coords
+    assert coords.shape == (212, 30, 3)
+    np.testing.assert_allclose(coords[50, 13], [-1.424334919496025, 18.7747720265688, 1536.4457407750351], atol=1e-9)
+    np.testing.assert_allclose(
+        coords[120, 21], [-3.7045752750399927, 17.394742084383104, 1498.6526703311122], atol=1e-9
+    )
+    assert np.nansum(coords) == pytest.approx(9262637.930237396, abs=1e-5)
+    np.testing.assert_allclose(
+        corpus.truth.iloc[77, 2:].to_numpy(dtype=float),
+        [8.59598133191107, -1.499455586112549, -0.05119655939758748, -0.5573584127738169, 0.9582997706439557,
+         0.3109444146787525, -0.011375820228180268, -0.13269690931612926, -0.1042924433724535,
+         2.747366923906871, 5.299838379773563, -4.2759188030062445, 4.19544710036606],
+        atol=1e-12,
+    )  # fmt: skip
+    assert corpus.recordings["u-sh-u"].source == "gnome.synth seed=2008 u-sh-u"
+
+
+@pytest.fixture(scope="module")
+def calibrated():
+    return simulate_corpus(**{**SMALL, "speaker": "calibrated"})
+
+
+def test_speakers_share_timing_head_motion_and_gaps(calibrated):
+    easy = simulate_corpus(**SMALL)
+    for utterance, recording in easy.recordings.items():
+        other = calibrated.recordings[utterance]
+        np.testing.assert_array_equal(other.missing, recording.missing)
+        assert other.source == f"gnome.synth speaker=calibrated seed=2008 {utterance}"
+    pd.testing.assert_frame_equal(calibrated.truth[["utterance", "frame", *HEAD_POSE_COLUMNS]],
+                                  easy.truth[["utterance", "frame", *HEAD_POSE_COLUMNS]])  # fmt: skip
+    # jaw opening keeps its range; the articulators the speaker widens move further from rest
+    np.testing.assert_array_equal(calibrated.truth["jaw_open"], easy.truth["jaw_open"])
+    for name, factor in synth.SPEAKERS["calibrated"].articulator_range.items():
+        spread = calibrated.truth[name].std() / easy.truth[name].std()
+        assert 1.0 < spread <= factor + 1e-9, (name, spread, factor)
+
+
+def skin_residual(corpus):
+    """Face-frame recordings minus the articulated truth, shape (n_frames, n_markers, 3), all utterances."""
+    parts = []
+    for utterance, recording in corpus.recordings.items():
+        frames = corpus.truth[corpus.truth["utterance"] == utterance]
+        face = to_face_frame(recording.coords, frames[list(HEAD_POSE_COLUMNS)].to_numpy())
+        parts.append(face - articulate(frames[list(ARTICULATORS)].to_numpy()))
+    return np.concatenate(parts)
+
+
+def test_calibrated_speaker_adds_smooth_skin_motion_that_spares_the_bone(calibrated):
+    residual = skin_residual(calibrated)
+    sd = np.sqrt(np.nanmean(residual**2, axis=0))  # (n_markers, 3)
+    skin = synth.SPEAKERS["calibrated"].skin
+    speaker = synth.SPEAKERS["calibrated"]
+    for label in ("ULC", "LLC", "RMC", "LCHL"):
+        # a fully mobile marker: skin (up to the amplitude; the smoothing takes a little) plus jitter and noise
+        expected = np.sqrt(np.square(skin.amplitude_mm) + speaker.wobble_mm**2 + NOISE_MM**2)
+        assert np.all(sd[MARKERS.index(label)] < 1.15 * expected), (label, sd[MARKERS.index(label)])
+        assert np.all(sd[MARKERS.index(label)] > 0.6 * expected), (label, sd[MARKERS.index(label)])
+    for label in REFERENCE_MARKERS:
+        assert np.all(sd[MARKERS.index(label)] < 0.3), (label, sd[MARKERS.index(label)])
+    # neighbouring lip markers move alike, markers far apart do not
+    flat = residual.reshape(len(residual), -1)
+    keep = ~np.isnan(flat).any(axis=1)
+
+    def correlation(first, second, axis=2):
+        a, b = flat[keep, 3 * MARKERS.index(first) + axis], flat[keep, 3 * MARKERS.index(second) + axis]
+        return float(np.corrcoef(a, b)[0, 1])
+
+    assert correlation("ULC", "ULR") > 0.6
+    assert abs(correlation("ULC", "RJWA")) < 0.15
+
+
+def test_calibrated_speaker_keeps_the_head_reference_nearly_rigid(calibrated):
+    easy = simulate_corpus(**SMALL)
+    for corpus, most in ((easy, 2 * NOISE_MM * np.sqrt(2)), (calibrated, 0.5)):
+        for recording in corpus.recordings.values():
+            for first, second in itertools.combinations(REFERENCE_MARKERS, 2):
+                a, b = recording.coords[:, MARKERS.index(first)], recording.coords[:, MARKERS.index(second)]
+                assert np.nanstd(np.linalg.norm(a - b, axis=1)) < most, (first, second)
+
+
+def test_skin_motion_factor_gives_the_stated_covariance():
+    skin = synth.SPEAKERS["calibrated"].skin
+    factor = skin.factor()
+    covariance = factor @ factor.T
+    upper, lower = MARKERS.index("ULC"), MARKERS.index("LLC")
+    distance = np.linalg.norm(np.subtract(NEUTRAL_FACE["ULC"], NEUTRAL_FACE["LLC"]))
+    assert covariance[upper, upper] == pytest.approx(skin.mobility["ULC"] ** 2, abs=1e-9)
+    assert covariance[upper, lower] == pytest.approx(np.exp(-(distance**2) / (2 * skin.correlation_mm**2)), abs=1e-9)
+    assert set(skin.mobility) == set(MARKERS)

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from gnome.config import ConfigError, check_recordings, load_config, recordings_table, textgrid_files
-from gnome.io import Recording, write_trc
-from gnome.study import read_session
+from gnome.io import write_trc
+from gnome.recording import Recording
+from gnome.reading import read_session
 from gnome.textgrid import TextGridError, pattern_problems, textgrid_path, textgrid_segments, tier_names
 
 RATE = 100.0

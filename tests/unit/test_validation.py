@@ -9,23 +9,14 @@ import yaml
 from gnome import Model
 from gnome.align import align_heads
 from gnome.clean import clean_session
-from gnome.evaluate import heldout_claims, model_metrics, paper_claims
-from gnome.study import fit_study_model
+from gnome.bootstrap import bootstrap_claims
+from gnome.claims import claim_margins, heldout_claims, paper_claims
+from gnome.evaluate import model_metrics
+from gnome.folds import check_scheme_names, plan_folds, utterance_folds, vowel_groups
+from gnome.heldout import CROSS_VALIDATION_COLUMNS, POOLED, cross_validate, cross_validate_models, held_out_metrics
+from gnome.specs import fit_study_model
 from gnome.synth import simulate_corpus
-from gnome.validation import (
-    CROSS_VALIDATION_COLUMNS,
-    HELDOUT_TABLE_COLUMNS,
-    POOLED,
-    bootstrap_claims,
-    check_scheme_names,
-    claim_margins,
-    cross_validate,
-    held_out_metrics,
-    plan_folds,
-    utterance_folds,
-    validate_session,
-    vowel_groups,
-)
+from gnome.validation import HELDOUT_TABLE_COLUMNS, validate_session
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = yaml.safe_load((REPO / "config.yaml").read_text())
@@ -52,15 +43,19 @@ def session():
 
 @pytest.fixture
 def fit_spy(monkeypatch):
-    """Every X that reaches Model.fit, in call order (the fit itself runs unchanged)."""
+    """Every X that reaches a fit, in call order (the fit itself runs unchanged).
+
+    Model.fit and gnome.model.fit_models, which fits several models on the same X,
+    both fit through Model._fit.
+    """
     seen = []
-    original = Model.fit
+    original = Model._fit
 
-    def spy(self, X, y=None):
+    def spy(self, X, **kwargs):
         seen.append(np.array(X, copy=True))
-        return original(self, X, y)
+        return original(self, X, **kwargs)
 
-    monkeypatch.setattr(Model, "fit", spy)
+    monkeypatch.setattr(Model, "_fit", spy)
     return seen
 
 
@@ -288,6 +283,39 @@ def test_a_training_set_too_small_for_the_model_is_named(fit_spy):
     with pytest.raises(ValueError, match=r"fold 'big-test': its training set has 3 frames from 1 utterances, too few"):
         cross_validate(coords, list("ABCD"), utterance, folds=folds, degree=3, n_components=2)
     assert fit_spy == []  # refused before any fit
+
+
+def test_several_models_share_each_folds_frames_and_get_what_each_gets_alone(session, fit_spy):
+    coords, markers, utterance = session["coords"], session["markers"], session["utterance"]
+    folds = utterance_folds(utterance, scheme="k-fold", k=3, seed=0)
+    tables = cross_validate_models(
+        coords, markers, utterance, folds=folds, n_components=3, models=MODELS,
+        guide_set_names={"guided-cubic": "guide set 'paper'"},
+    )
+    assert list(tables) == list(MODELS) and len(fit_spy) == 3 * len(MODELS)
+    # Fold by fold, every model is fitted on the same training frames.
+    for fold, fits in zip(folds, np.split(np.array(fit_spy, dtype=object), len(folds))):
+        train = np.isin(utterance, fold.train)
+        for X in fits:
+            np.testing.assert_array_equal(X, coords[train].reshape(int(train.sum()), -1))
+    for name, settings in MODELS.items():
+        alone = cross_validate(
+            coords, markers, utterance, folds=folds, degree=settings["degree"], n_components=3,
+            guide_set=settings["guide_set"],
+        )
+        pd.testing.assert_frame_equal(tables[name], alone, check_exact=True)
+
+
+def test_several_models_are_all_checked_before_any_fit(session, fit_spy):
+    coords, markers, utterance = session["coords"], session["markers"], session["utterance"]
+    folds = utterance_folds(utterance, scheme="k-fold", k=3, seed=0)
+    models = {**MODELS, "guided-cubic": {"degree": 3, "guide_set": [{"name": "jaw", "markers": ["NOSE"]}]}}
+    with pytest.raises(ValueError, match=r"^guide set 'broken', component 'jaw': marker 'NOSE' is not in the data"):
+        cross_validate_models(
+            coords, markers, utterance, folds=folds, n_components=1, models=models,
+            guide_set_names={"guided-cubic": "guide set 'broken'"},
+        )
+    assert fit_spy == []  # the last model's guide set is refused before the first model is fitted
 
 
 @pytest.mark.parametrize(

@@ -3,10 +3,12 @@ inputs by paths that survive a copy of the project.
 
 The static import walk (gnome._imports) is checked on a made-up package and against what the
 scripts really import. Then, in a copy of the checkout with a small finished run inside it,
-each library file is changed in turn: `snakemake -n` must plan every job of exactly the rules
-whose script reaches the file, and after them only what depends on their outputs. A copy of
-the whole checkout, and a project folder outside the checkout copied to a sibling folder, must
-plan nothing.
+one forced dry run shows every job's inputs: each library file must be an input of every job
+of exactly the rules whose script reaches it. Three files are then changed in turn (the one the
+most rules reach, one the fewest reach, one none reaches): `snakemake -n` must plan every job
+of exactly those rules, and after them only what depends on their outputs. A copy of the whole
+checkout, and a project folder outside the checkout copied to a sibling folder, must plan
+nothing, and a change to the code must still reach the copy's rules.
 """
 
 import json
@@ -297,24 +299,32 @@ def copy_run(source, target):
     return Path(shutil.copytree(source, target, symlinks=True))
 
 
-def planned_jobs(directory, checkout=None):
-    """The dry run's jobs: (rule, its input files, the reason it is planned) for each."""
-    plan = snakemake(directory, "--dry-run", checkout=checkout)
-    assert plan.returncode == 0, plan.stderr[-3000:]
-    text = plan.stdout + plan.stderr
+def parse_plan(text):
+    """A dry run's jobs, as Snakemake prints them: (rule, inputs, outputs, reason) for each."""
     jobs = []
     for block in re.split(r"^(?:local)?(?:rule|checkpoint) ", text, flags=re.M)[1:]:
         rule = block.split(":", 1)[0].strip()
-        inputs = re.search(r"^\s+input: (.*)$", block, re.M)
-        reason = re.search(r"^\s+reason: (.*)$", block, re.M)
+        fields = {}
+        for field in ("input", "output", "reason"):
+            found = re.search(rf"^\s+{field}: (.*)$", block, re.M)
+            fields[field] = found.group(1) if found else ""
         jobs.append(
             (
                 rule,
-                [name.strip() for name in inputs.group(1).split(",")] if inputs else [],
-                reason.group(1) if reason else "",
+                [name.strip() for name in fields["input"].split(",") if name.strip()],
+                [name.strip() for name in fields["output"].split(",") if name.strip()],
+                fields["reason"],
             )
         )
-    return jobs, text
+    return jobs
+
+
+def planned_jobs(directory, checkout=None, *targets):
+    """The dry run's jobs: (rule, its input files, the reason it is planned) for each."""
+    plan = snakemake(directory, "--dry-run", *targets, checkout=checkout)
+    assert plan.returncode == 0, plan.stderr[-3000:]
+    text = plan.stdout + plan.stderr
+    return [(rule, inputs, reason) for rule, inputs, _, reason in parse_plan(text)], text
 
 
 @pytest.fixture(scope="module")
@@ -330,22 +340,34 @@ def study(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def dag(study):
-    """The run's jobs (rule -> how many) and the rule graph (rule -> the rules that use its output)."""
-    forced = snakemake(study, "--dry-run", "--forceall", "--quiet", "rules")
+    """Every job of the run as a forced dry run plans it (rule, inputs, outputs, reason), how many
+    jobs each rule has, and the rule graph (rule -> the rules that read its outputs)."""
+    forced = snakemake(study, "--dry-run", "--forceall")
     assert forced.returncode == 0, forced.stderr[-3000:]
+    jobs = parse_plan(forced.stdout + forced.stderr)
     counts = {}
-    for line in (forced.stdout + forced.stderr).splitlines():
-        match = re.match(r"^\s*([a-z_]+)\s+(\d+)\s*$", line)
-        if match and match.group(1) != "total":
-            counts[match.group(1)] = int(match.group(2))
-    graph = snakemake(study, "--rulegraph")
-    assert graph.returncode == 0, graph.stderr[-3000:]
-    labels = dict(re.findall(r'^\s*(\d+)\[label = "(\w+)"', graph.stdout, re.M))
-    users = {rule: set() for rule in labels.values()}
-    for source, target in re.findall(r"^\s*(\d+) -> (\d+)", graph.stdout, re.M):
-        users[labels[source]].add(labels[target])
-    assert "fit_model" in counts and counts["fit_model"] == 2, forced.stdout[-3000:]
-    return counts, users
+    for rule, _, _, _ in jobs:
+        counts[rule] = counts.get(rule, 0) + 1
+    made_by = {output: rule for rule, _, outputs, _ in jobs for output in outputs}
+    users = {rule: set() for rule in counts}
+    for rule, inputs, _, _ in jobs:
+        for name in inputs:
+            if name in made_by:
+                users[made_by[name]].add(rule)
+    assert counts.get("fit_model") == 2, forced.stdout[-3000:]
+    return counts, users, jobs
+
+
+@pytest.fixture(scope="module")
+def reaching(study, dag):
+    """rule -> the library files (relative to the checkout) its script reaches, by the walk."""
+    counts, _, _ = dag
+    found = {}
+    for rule, (_, script) in rule_sources(study / "workflow" / "rules").items():
+        if rule in counts and script:
+            files = reached(study / "workflow/rules" / script, study / "workflow/gnome", study / "workflow/schemas")
+            found[rule] = {Path(path).resolve().relative_to(study.resolve()).as_posix() for path in files}
+    return found
 
 
 def downstream(rules, users):
@@ -366,15 +388,40 @@ def test_a_finished_run_has_nothing_to_do(study):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("changed", library_files())
-def test_a_changed_library_file_plans_exactly_the_rules_that_reach_it(study, dag, changed):
-    counts, users = dag
-    sources = rule_sources(study / "workflow" / "rules")
-    readers = {
-        rule for rule, (_, script) in sources.items()
-        if rule in counts and script
-        and (study / changed).resolve()
-        in reached(study / "workflow/rules" / script, study / "workflow/gnome", study / "workflow/schemas")
-    }
+def test_every_job_of_the_rules_that_reach_a_library_file_has_it_as_input(dag, reaching, changed):
+    # One forced plan shows every job's inputs; the dry runs below prove that a changed input
+    # plans its jobs, so here it is enough that the file is an input of exactly the right jobs.
+    counts, _, jobs = dag
+    readers = {rule for rule, files in reaching.items() if changed in files}
+    listed = {}
+    for rule, inputs, _, _ in jobs:
+        if changed in inputs:
+            listed[rule] = listed.get(rule, 0) + 1
+    assert set(listed) == readers, (changed, sorted(listed), sorted(readers))
+    for rule in readers:
+        assert listed[rule] == counts[rule], (changed, rule, listed[rule], counts[rule])
+
+
+def changed_in_turn(study, reaching, role):
+    """The library file of the given role: reached by the most rules, by the fewest (at least
+    one), or by none."""
+    counts = {name: sum(name in files for files in reaching.values()) for name in library_files()}
+    if role == "most":
+        return max(sorted(counts), key=lambda name: counts[name])
+    if role == "fewest":
+        return min(sorted(name for name in counts if counts[name]), key=lambda name: counts[name])
+    unreached = sorted(name for name in counts if not counts[name])
+    if not unreached:
+        pytest.skip("every library file is reached by some rule's script")
+    return unreached[0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("role", ["most", "fewest", "none"])
+def test_a_changed_library_file_plans_exactly_the_rules_that_reach_it(study, dag, reaching, role):
+    counts, users, _ = dag
+    changed = changed_in_turn(study, reaching, role)
+    readers = {rule for rule, files in reaching.items() if changed in files}
     target = study / changed
     text, times = target.read_bytes(), target.stat()
     comment = {".html": b"<!-- changed -->\n", ".json": b"\n"}.get(target.suffix, b"# changed\n")
@@ -410,30 +457,41 @@ def test_the_whole_checkout_copied_elsewhere_plans_nothing(study, tmp_path):
     assert not jobs and "Nothing to be done" in text, text[-3000:]
 
 
+# The outputs a project folder outside the checkout is run for: a figure, an explorer page and
+# the suggested guides, which reach the library through several scripts (the whole study would
+# show the same for more jobs).
+PROJECT_TARGETS = ("results/figures/availability.png", "results/explorer/plain-linear.html", "results/guides/suggested.csv")
+
+
 @pytest.mark.slow
-def test_a_project_folder_outside_the_checkout_copied_to_a_sibling_plans_nothing(study, tmp_path):
+def test_a_project_folder_outside_the_checkout_copied_to_a_sibling_plans_nothing(study, reaching, tmp_path):
     project = tmp_path / "projects" / "session"
     project.mkdir(parents=True)
     shutil.copy2(study / "config.yaml", project / "config.yaml")
-    done = snakemake(project, checkout=study)
+    done = snakemake(project, *PROJECT_TARGETS, checkout=study)
     assert done.returncode == 0, done.stderr[-5000:]
     # The library inputs name the checkout's files where they are, so a copy names the same.
-    jobs, text = planned_jobs(project, checkout=study)
+    jobs, text = planned_jobs(project, study, *PROJECT_TARGETS)
     assert not jobs and "Nothing to be done" in text, text[-3000:]
     sibling = copy_run(project, tmp_path / "projects" / "session-copy")
-    jobs, text = planned_jobs(sibling, checkout=study)
+    jobs, text = planned_jobs(sibling, study, *PROJECT_TARGETS)
     assert not jobs and "Nothing to be done" in text, text[-3000:]
-    # And a change to the code still reaches the copy's rules.
-    plots = study / "workflow/gnome/plots.py"
-    text, times = plots.read_bytes(), plots.stat()
+    # And a change to the code still reaches the copy's rules: a file the figure's script
+    # reaches and the fit's does not.
+    changed = min(reaching["plot_availability"] - reaching["fit_model"])
+    expected = {rule for rule, files in reaching.items() if changed in files}
+    library = study / changed
+    text, times = library.read_bytes(), library.stat()
     try:
-        plots.write_bytes(text + b"# changed\n")
+        library.write_bytes(text + {".html": b"<!-- changed -->\n"}.get(library.suffix, b"# changed\n"))
         newest = max(path.stat().st_mtime for path in (sibling / "results").rglob("*") if path.is_file())
-        os.utime(plots, (newest + 5, newest + 5))
-        jobs, plan = planned_jobs(sibling, checkout=study)
+        os.utime(library, (newest + 5, newest + 5))
+        jobs, plan = planned_jobs(sibling, study, *PROJECT_TARGETS)
     finally:
-        plots.write_bytes(text)
-        os.utime(plots, ns=(times.st_atime_ns, times.st_mtime_ns))
-    readers = {rule for rule, inputs, _ in jobs if str(plots.resolve()) in inputs}
-    assert {"plot_availability", "plot_marker_layout", "animate_component", "build_explorer"} <= readers, plan[-3000:]
-    assert not {"fit_model", "clean_recordings", "suggest_guides"} & {rule for rule, _, _ in jobs}, plan[-3000:]
+        library.write_bytes(text)
+        os.utime(library, ns=(times.st_atime_ns, times.st_mtime_ns))
+    readers = {rule for rule, inputs, _ in jobs if str(library.resolve()) in inputs}
+    assert "plot_availability" in readers and readers <= expected, plan[-3000:]
+    assert readers == expected & {rule for rule, _, _ in jobs}, plan[-3000:]
+    # Nothing upstream of the figure that does not reach the file reruns.
+    assert not ({"fit_model", "clean_recordings"} - expected) & {rule for rule, _, _ in jobs}, plan[-3000:]

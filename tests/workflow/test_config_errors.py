@@ -176,7 +176,8 @@ def test_a_broken_config_stops_before_work_with_one_line_per_problem(tmp_path, r
 
 
 def test_a_marker_missing_from_some_files_names_those_files(tmp_path, recordings):
-    from gnome.io import Recording, read_recording, write_c3d
+    from gnome.io import read_recording, write_c3d
+    from gnome.recording import Recording
 
     folder = tmp_path / "c3d"
     folder.mkdir()

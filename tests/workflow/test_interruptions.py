@@ -1,39 +1,23 @@
-"""A run killed outright (SIGKILL to Snakemake and its jobs) during a fit or during a plot, then
-rerun as docs/interruptions.md says, gives the same bytes as a run that was never interrupted,
-and leaves no temporary file under results/."""
+"""A run killed outright (SIGKILL to Snakemake and its jobs) during a fit, rerun and killed
+again during a plot, then rerun as docs/interruptions.md says, gives the same bytes as the run
+that was never interrupted (the session's shared trimmed study, tests/workflow/conftest.py)
+and leaves no temporary file under results/. It is also the check that a second run of the
+README's command, in another folder, gives the same bytes."""
 
 import filecmp
 import os
 import re
-import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
-import yaml
 from gnome.files import temporary_owner
-from samples import REDUCED_CORPUS
+from trimmed import REPORT, STUDY, trimmed_command, trimmed_environment, trimmed_project
 
-REPO = Path(__file__).resolve().parents[2]
-# The reduced corpus trimmed further (6 reliable utterances, 2 that cleaning drops, three
-# components), so that a run is shorter and still has every kind of job and output.
-TRIMMED = {
-    "simulation": {
-        **REDUCED_CORPUS,
-        "consonants": ["d", "p", "l", "t"],
-        "reliable_consonants": ["d", "p", "l"],
-    },
-    "n_components": 3,
-    "claims": {"components": 3},
-    "figures": {"extreme_components": 2},
-    "validation": {"k": 3, "bootstrap": 20},
-}
 # Files whose content is about the run, not the study: they differ between any two runs.
 RUN_RECORDS = ("results/logs", "results/benchmarks")
-REPORT = "results/report.html"
 LOCKED = "Directory cannot be locked"
 # The longest wait for a job to reach the point where the test kills the run.
 PATIENCE_S = 1200
@@ -41,38 +25,10 @@ PATIENCE_S = 1200
 pytestmark = pytest.mark.slow
 
 
-def command(directory, *args):
-    return [
-        sys.executable,
-        "-m",
-        "snakemake",
-        "--snakefile",
-        str(REPO / "Snakefile"),
-        "--directory",
-        str(directory),
-        "--configfile",
-        str(directory / "trimmed.yaml"),
-        "--workflow-profile",
-        str(REPO / "workflow" / "profiles" / "default"),
-        *args,
-    ]
-
-
-# The README's command: the study and its HTML report.
-STUDY = ("--report-after-run", "--report", REPORT)
-ENVIRONMENT = {**os.environ, "PYTHONHASHSEED": "0"}
-
-
-def project(directory):
-    directory.mkdir(parents=True, exist_ok=True)
-    shutil.copy(REPO / "config.yaml", directory / "config.yaml")
-    (directory / "trimmed.yaml").write_text(yaml.safe_dump(TRIMMED))
-    return directory
-
-
-def snakemake(directory, *args):
+def snakemake(directory, cache, *args):
     return subprocess.run(
-        command(directory, *args), capture_output=True, text=True, cwd=directory, env=ENVIRONMENT
+        trimmed_command(directory, *args), capture_output=True, text=True, cwd=directory,
+        env=trimmed_environment(cache),
     )
 
 
@@ -81,13 +37,13 @@ def temporaries(folder):
     return sorted(Path(root) / name for root, _, names in os.walk(folder) for name in names if temporary_owner(name))
 
 
-def kill_when(directory, ready, what):
+def kill_when(directory, cache, ready, what):
     """Start the study in ``directory``, wait until ``ready()`` gives something, then kill
     Snakemake's process group (Snakemake and every job it started) with SIGKILL."""
     log = open(directory / "killed-run.log", "w")
     run = subprocess.Popen(
-        command(directory, *STUDY), cwd=directory, env=ENVIRONMENT, stdout=log, stderr=subprocess.STDOUT,
-        start_new_session=True,
+        trimmed_command(directory, *STUDY), cwd=directory, env=trimmed_environment(cache), stdout=log,
+        stderr=subprocess.STDOUT, start_new_session=True,
     )
     deadline = time.monotonic() + PATIENCE_S
     try:
@@ -121,13 +77,18 @@ def kill_when(directory, ready, what):
     return found
 
 
-def rerun_as_documented(directory):
-    """docs/interruptions.md: unlock the folder, then the same command again."""
-    refused = snakemake(directory, *STUDY)
+def unlock_as_documented(directory, cache):
+    """docs/interruptions.md: the same command is refused while the folder is locked; unlock it."""
+    refused = snakemake(directory, cache, *STUDY)
     assert refused.returncode != 0 and LOCKED in refused.stderr, refused.stderr[-3000:]
-    unlocked = snakemake(directory, "--unlock")
+    unlocked = snakemake(directory, cache, "--unlock")
     assert unlocked.returncode == 0, unlocked.stderr[-3000:]
-    done = snakemake(directory, *STUDY)
+
+
+def rerun_as_documented(directory, cache):
+    """docs/interruptions.md: unlock the folder, then the same command again."""
+    unlock_as_documented(directory, cache)
+    done = snakemake(directory, cache, *STUDY)
     assert done.returncode == 0, done.stderr[-5000:]
     return done
 
@@ -157,40 +118,44 @@ def assert_same_as(rerun, reference):
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    directory = project(tmp_path_factory.mktemp("uninterrupted"))
-    done = snakemake(directory, *STUDY)
-    assert done.returncode == 0, done.stderr[-5000:]
-    assert temporaries(directory / "results") == []
-    return directory
-
-
-def test_a_run_killed_during_a_fit_reruns_to_the_same_bytes(reference, tmp_path):
-    directory = project(tmp_path / "killed-during-fit")
+def interrupted(tmp_path_factory, trimmed_study, numba_cache):
+    """The study killed during a fit, started again and killed during a plot, then rerun as
+    documented: the folder, the temporary files the second kill left, and the rerun."""
+    reference, _ = trimmed_study
+    assert temporaries(reference / "results") == []
+    directory = trimmed_project(tmp_path_factory.mktemp("interrupted") / "killed")
     logs = directory / "results/logs/fit_model"
 
     def fitting():
         return sorted(logs.glob("*.log")) if logs.is_dir() else []
 
-    kill_when(directory, fitting, "fit job's log file")
-    rerun_as_documented(directory)
-    assert_same_as(directory, reference)
-
-
-def test_a_run_killed_during_a_plot_leaves_no_temporary_file(reference, tmp_path):
-    directory = project(tmp_path / "killed-during-plot")
+    fit_logs = kill_when(directory, numba_cache, fitting, "fit job's log file")
+    unlock_as_documented(directory, numba_cache)
     figures = directory / "results/figures"
+    # The first kill may have left a figure's temporary file too; the next start removes it.
+    leftovers = set(temporaries(figures))
 
     def plotting():
         # A figure being written: its temporary file beside the figure.
-        return temporaries(figures)
+        return [path for path in temporaries(figures) if path not in leftovers]
 
-    caught = kill_when(directory, plotting, "figure's temporary file")
-    # The kill left it: no process was there to remove it ...
+    caught = kill_when(directory, numba_cache, plotting, "figure's temporary file")
+    # The kill left them: no process was there to remove them ...
     left = [path for path in caught if path.exists()]
-    assert left, f"the temporary files {caught} were gone at the kill"
-    done = rerun_as_documented(directory)
-    # ... and the rerun removed it before any job started.
+    done = rerun_as_documented(directory, numba_cache)
+    return {"directory": directory, "reference": reference, "fit_logs": fit_logs, "caught": caught,
+            "left": left, "rerun": done}
+
+
+def test_a_run_killed_during_a_fit_reruns_to_the_same_bytes(interrupted):
+    assert interrupted["fit_logs"], "the run was not killed during a fit"
+    assert_same_as(interrupted["directory"], interrupted["reference"])
+
+
+def test_a_run_killed_during_a_plot_leaves_no_temporary_file(interrupted):
+    directory, left = interrupted["directory"], interrupted["left"]
+    assert left, f"the temporary files {interrupted['caught']} were gone at the kill"
+    # ... and the rerun removed them before any job started.
     for path in left:
-        assert f"Removed {path.relative_to(directory)}, the temporary file of a job that was killed" in done.stderr
-    assert_same_as(directory, reference)
+        assert f"Removed {path.relative_to(directory)}, the temporary file of a job that was killed" in interrupted["rerun"].stderr
+    assert_same_as(directory, interrupted["reference"])

@@ -1,6 +1,6 @@
 """A session whose file stems look like numbers (0021, 007, 1e3), missing values (nan, NA) or
-booleans (true) runs end to end with the README's command, and every output names its
-utterances exactly as the files do."""
+booleans (true) runs with the README's command, asked for every output that names utterances,
+and every one of them names its utterances exactly as the files do."""
 
 import base64
 import html
@@ -11,7 +11,8 @@ import pytest
 import yaml
 from named_session import STEMS, renamed_truth, simulated_takes, snakemake, study_config, write_takes
 
-from gnome.files import load_frames, read_table
+from gnome.files import read_table
+from gnome.frames import Frames
 
 pytestmark = pytest.mark.slow
 
@@ -21,6 +22,21 @@ pytestmark = pytest.mark.slow
 INCOMPLETE = ["1e3", "-1"]
 DROPPED = {*INCOMPLETE, "00"}
 KEPT = [s for s in STEMS if s not in DROPPED]
+MODELS = ["plain-linear", "guided-linear", "plain-cubic", "guided-cubic"]
+N_COMPONENTS = 3
+# Every output that names utterances (the animations, Figure 3 and the marker error maps show
+# components and markers only, so the run leaves them out), and the report of them.
+NAMED_OUTPUTS = [
+    "results/clean/selection.csv",
+    "results/aligned/residual.csv",
+    "results/aligned/frames.mat",
+    "results/evaluation/claims.csv",
+    "results/evaluation/ground_truth.csv",
+    *[f"results/figures/{name}.png" for name in ("availability", "alignment_residual", "fig4_variance_explained")],
+    "results/audit/audit.html",
+    *[f"results/explorer/{model}.html" for model in MODELS],
+    *[f"results/scores/{model}.csv" for model in MODELS],
+]
 
 
 @pytest.fixture(scope="module")
@@ -35,13 +51,16 @@ def run(tmp_path_factory):
     config = study_config(
         corpus={"simulate": False, "recordings": ["c3d/*.c3d"], "truth": "truth.csv"},
         validation={"scheme": "k-fold", "k": 4, "seed": 0, "bootstrap": 10},
+        n_components=N_COMPONENTS,
+        claims={**study_config()["claims"], "components": N_COMPONENTS},
+        figures={**study_config()["figures"], "extreme_components": 2},
     )
     # Names in YAML are quoted: unquoted, 0021 would be the number 17 (octal) and true a boolean.
     config["cleaning"]["keep_utterances"] = ["0021", "true"]
     config["cleaning"]["drop_utterances"] = ["00"]
     (directory / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     assert "- '0021'" in (directory / "config.yaml").read_text()
-    done = snakemake(directory, "--report-after-run", "--report", "results/report.html")
+    done = snakemake(directory, *NAMED_OUTPUTS, "--report-after-run", "--report", "results/report.html")
     assert done.returncode == 0, done.stderr[-5000:]
     return {"directory": directory, "stems": stems}
 
@@ -61,8 +80,8 @@ def test_cleaning_names_every_utterance_as_its_file(run):
     assert sorted(utterances.index[utterances["kept"]]) == sorted(KEPT)
     assert all(utterances.loc[name, "reason"] != "" for name in DROPPED)
     assert utterances.loc["0", "reason"] == ""
-    frames = load_frames(directory / "results/aligned/frames.npz")
-    assert sorted(set(frames["utterance"].tolist())) == sorted(KEPT)
+    frames = Frames.load(directory / "results/aligned/frames.npz")
+    assert sorted(set(frames.utterance.tolist())) == sorted(KEPT)
     residual = read_table(directory / "results/aligned/residual.csv")
     assert sorted(set(residual["utterance"])) == sorted(KEPT)
 
@@ -70,7 +89,7 @@ def test_cleaning_names_every_utterance_as_its_file(run):
 def test_the_models_metrics_claims_and_ground_truth_are_made(run):
     directory = run["directory"]
     metrics = read_table(directory / "results/evaluation/metrics.csv")
-    assert len(metrics) == 24 and np.isfinite(metrics["variance_explained"]).all()
+    assert len(metrics) == len(MODELS) * N_COMPONENTS and np.isfinite(metrics["variance_explained"]).all()
     claims = read_table(directory / "results/evaluation/claims.csv")
     assert len(claims) == 10 and claims["heldout_holds"].notna().all()
     # The truth file's utterances 0021, nan, NA ... matched the frames' (as 21, NaN, NaN they would not).

@@ -2,7 +2,8 @@
 
 Two sessions written as labs' files are (tests/sessions.py): two Carstens AG501 takes named
 0021.pos and 0022.pos with the issue's minimal config, and a single 2-D MOCHA-like .ema table
-with a minimal table config; and the configs `gnome init` writes for each, run as they are.
+with a minimal table config; and the configs `gnome init` writes for each, planned for every
+output and run up to the report.
 """
 
 import base64
@@ -330,6 +331,12 @@ def test_held_out_evaluation_of_one_utterance_is_reported_as_not_possible(table_
 # ---------------------------------------------------------------- gnome init
 
 
+# What a config `gnome init` writes is run for, once `-n` has planned every output: reading,
+# cleaning, alignment, the fits, their evaluation and the report. The figures, animations and
+# pages of the same takes are made by the runs of the minimal configs above.
+INIT_OUTPUTS = ("results/clean/selection.csv", "results/evaluation/metrics.csv")
+
+
 def init_and_run(directory, arguments, monkeypatch):
     from gnome.cli import main
 
@@ -337,7 +344,10 @@ def init_and_run(directory, arguments, monkeypatch):
     assert main(["init", *arguments]) == 0
     config = directory / "config.yaml"
     assert config.is_file(), "gnome init wrote no config.yaml"
-    code, output = snakemake(directory)
+    code, output = snakemake(directory, "-n")
+    assert code == 0, config.read_text() + "\n" + output[-5000:]
+    assert "render_audit" in output and "build_explorer" in output, output[-5000:]
+    code, output = snakemake(directory, *INIT_OUTPUTS)
     assert code == 0, config.read_text() + "\n" + output[-5000:]
     return yaml.safe_load(config.read_text())
 

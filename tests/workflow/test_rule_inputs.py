@@ -92,7 +92,7 @@ def expected(finished):
     return {
         "intervals.csv": {"clean_recordings"} | check,
         "truth.csv": {"compare_ground_truth", "audit_study"},
-        "mesh.txt": {"animate_component", "build_explorer", "plot_extremes"},
+        "mesh.txt": {"animate_model", "build_explorer", "build_designer", "plot_extremes"},
         "c3d/0021.c3d": {"clean_recordings", "audit_study"} | check,
     }
 
@@ -156,7 +156,7 @@ def test_editing_a_file_plans_exactly_the_rules_that_read_it(finished, expected,
     if path == "mesh.txt":
         # Every model's animations and explorer page, and Figure 3 of the guided model.
         assert planned.count("build_explorer") == 2 and planned.count("plot_extremes") == 1
-        assert planned.count("animate_component") == 2 * 2
+        assert planned.count("animate_model") == 2
 
 
 def test_a_mesh_file_that_names_an_unknown_marker_stops_the_rule_naming_the_line(finished, tmp_path):
@@ -169,14 +169,14 @@ def test_a_mesh_file_that_names_an_unknown_marker_stops_the_rule_naming_the_line
 
 
 def test_the_run_used_the_mesh_file_and_the_intervals(finished):
-    from gnome.files import load_frames
+    from gnome.frames import Frames
 
-    frames = load_frames(finished / "results/aligned/frames.npz")
-    assert sorted(set(frames["utterance"].tolist())) == sorted(f"{stem}-{PIECE}" for stem in STEMS)
-    log = (finished / "results/logs/animate_component/guided-linear/1-jaw-open-close.log").read_text()
+    frames = Frames.load(finished / "results/aligned/frames.npz")
+    assert sorted(set(frames.utterance.tolist())) == sorted(f"{stem}-{PIECE}" for stem in STEMS)
+    log = (finished / "results/logs/animate_model/guided-linear.log").read_text()
     assert "2 triangles" in log
     page = (finished / "results/explorer/guided-linear.html").read_text()
     mesh = re.search(r'<script type="application/json" id="gnome-mesh">(.*?)</script>', page, re.S)
-    markers = frames["markers"].tolist()
+    markers = frames.markers.tolist()
     lips = [[markers.index(m) for m in triangle] for triangle in (["ULC", "LMC", "LLC"], ["ULC", "RMC", "LLC"])]
     assert json.loads(mesh.group(1))["triangles"] == lips

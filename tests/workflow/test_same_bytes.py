@@ -1,40 +1,24 @@
 """The workflow writes the same bytes whatever numba's compiled-code cache, the thread counts,
 the BLAS kernels or the CPU that numba compiles for (docs/reproducibility.md).
 
-Three runs of a trimmed reduced study share one compiled-code cache, which starts empty: the
-first compiles every loop (cold), the second loads them (warm) and is the reference, and the
-third changes everything else at once: one thread for numba, OpenMP and OpenBLAS, OpenBLAS's
-kernels for an older x86-64 core, and numba compiling for a generic x86-64 CPU.
+The runs of the trimmed study share one compiled-code cache, which starts empty. The first is
+the session's shared run (tests/workflow/conftest.py) and the reference. Where its fits ran
+compiled code (each fit's log names its engine), a second run loads it from the cache (warm)
+and must give the same bytes; at the study's size the fits take the numpy engine, numba is not
+imported, and the cache must stay empty instead (a rerun's bytes are compared with the
+reference in test_interruptions.py). The last run changes everything else at once: one thread
+for numba, OpenMP and OpenBLAS, OpenBLAS's kernels for an older x86-64 core, and numba
+compiling for a generic x86-64 CPU.
 """
 
 import base64
 import json
-import os
 import re
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-import yaml
-from samples import REDUCED_CORPUS
+from trimmed import REPORT, STUDY, run_trimmed, trimmed_project
 
-REPO = Path(__file__).resolve().parents[2]
-# The reduced corpus with fewer utterances (6 reliable, 2 that cleaning drops), all four models
-# and three components, so that a run is short and still writes every kind of output.
-TRIMMED = {
-    "simulation": {
-        **REDUCED_CORPUS,
-        "consonants": ["d", "p", "l", "t"],
-        "reliable_consonants": ["d", "p", "l"],
-    },
-    "n_components": 3,
-    "claims": {"components": 3},
-    "figures": {"extreme_components": 2},
-    "validation": {"k": 3, "bootstrap": 20},
-}
-REPORT = "results/report.html"
 # Files about the run, not the study (times, process ids): they differ between any two runs.
 RUN_RECORDS = ("results/logs", "results/benchmarks")
 # One of each kind of output the workflow writes; every file is compared, these must be there.
@@ -44,7 +28,14 @@ KINDS = (
     "results/models/plain-cubic.json",
     "results/models/guided-cubic.json",
     "results/evaluation/metrics.csv",
+    "results/evaluation/claims.csv",
+    "results/evaluation/bootstrap.csv",
     "results/figures/fig4_variance_explained.svg",
+    "results/figures/fig3_extremes/guided-cubic.svg",
+    "results/guides/order.csv",
+    "results/explorer/guided-cubic.html",
+    "results/audit/audit.ipynb",
+    "results/audit/audit.html",
 )
 KIND_SUFFIXES = {".c3d", ".trc", ".gif", ".html", ".csv", ".json", ".npz", ".svg"}
 ONE_THREAD = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
@@ -66,21 +57,8 @@ def test_no_compiled_loop_lets_the_compiler_reorder_its_arithmetic():
 
 def study(directory, cache, **environment):
     """Run the README's command (the study and its HTML report) in a new project folder."""
-    directory.mkdir(parents=True)
-    shutil.copy(REPO / "config.yaml", directory / "config.yaml")
-    (directory / "trimmed.yaml").write_text(yaml.safe_dump(TRIMMED))
-    command = [
-        sys.executable, "-m", "snakemake",
-        "--snakefile", str(REPO / "Snakefile"),
-        "--directory", str(directory),
-        "--configfile", str(directory / "trimmed.yaml"),
-        "--workflow-profile", str(REPO / "workflow" / "profiles" / "default"),
-        "--report-after-run", "--report", REPORT,
-    ]
-    # Nothing of the caller's own settings leaks in: only the variation differs between runs.
-    base = {key: value for key, value in os.environ.items() if not key.startswith(("NUMBA_", "OPENBLAS_", "OMP_"))}
-    env = {**base, "PYTHONHASHSEED": "0", "NUMBA_CACHE_DIR": str(cache), **environment}
-    done = subprocess.run(command, capture_output=True, text=True, cwd=directory, env=env)
+    trimmed_project(directory)
+    done = run_trimmed(directory, cache, *STUDY, **environment)
     assert done.returncode == 0, f"run with {environment or 'no change'}:\n{done.stderr[-5000:]}"
     return directory
 
@@ -145,15 +123,17 @@ def outputs(directory):
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def runs(tmp_path_factory, trimmed_study, numba_cache):
+    """The outputs of the shared run (cold), of a run with the cache it filled (warm: made where
+    a fit ran compiled code) and of the varied run; the engines the fits ran on."""
+    cold, compiled = trimmed_study
+    logs = "".join(path.read_text() for path in sorted((cold / "results/logs/fit_model").glob("*.log")))
     folder = tmp_path_factory.mktemp("same-bytes")
-    cache = folder / "numba-cache"
-    cache.mkdir()
-    cold = study(folder / "cold", cache)
-    assert any(cache.rglob("*.nbi")), "the first run left no compiled code in NUMBA_CACHE_DIR"
-    warm = study(folder / "warm", cache)
-    varied = study(folder / "varied", cache, **ONE_THREAD, **OLDER_CORE, **GENERIC_CPU)
-    return {"cold": outputs(cold), "warm": outputs(warm), "varied": outputs(varied)}
+    found = {"cold": outputs(cold), "compiled": compiled, "engines": set(re.findall(r"engine: (\w+)", logs))}
+    if "compiled" in found["engines"]:
+        found["warm"] = outputs(study(folder / "warm", numba_cache))
+    found["varied"] = outputs(study(folder / "varied", numba_cache, **ONE_THREAD, **OLDER_CORE, **GENERIC_CPU))
+    return found
 
 
 def differences(files, reference):
@@ -163,17 +143,27 @@ def differences(files, reference):
 
 @pytest.mark.slow
 def test_the_reference_run_writes_every_kind_of_output(runs):
-    files = runs["warm"]
+    files = runs["cold"]
     assert set(KINDS) <= set(files), sorted(set(KINDS) - set(files))
     assert KIND_SUFFIXES <= {Path(path).suffix for path in files}, KIND_SUFFIXES - {Path(path).suffix for path in files}
     assert b"<time>" in files[REPORT]
+    # Every recording the corpus simulates, and each animation's three files.
+    assert sum(path.startswith("results/corpus/recordings/") and path.endswith(".c3d") for path in files) == 8
+    animations = {Path(path).suffix for path in files if path.startswith("results/animations/guided-cubic/")}
+    assert {".gif", ".c3d", ".trc"} <= animations
 
 
 @pytest.mark.slow
 def test_a_cold_cache_gives_the_bytes_of_a_warm_one(runs):
+    if "warm" not in runs:
+        # No fit ran compiled code: numba was not imported and wrote nothing, so no byte can
+        # depend on its cache (that a rerun gives the same bytes is checked in test_interruptions.py).
+        assert runs["engines"] == {"numpy"} and runs["compiled"] == [], runs["engines"]
+        return
+    assert runs["compiled"], "the first run's fits ran compiled code and left none in NUMBA_CACHE_DIR"
     assert differences(runs["cold"], runs["warm"]) == []
 
 
 @pytest.mark.slow
 def test_threads_blas_kernels_and_cpu_target_change_no_byte(runs):
-    assert differences(runs["varied"], runs["warm"]) == []
+    assert differences(runs["varied"], runs["cold"]) == []

@@ -36,6 +36,14 @@ README_COMMAND = [
     "results/report.html",
 ]
 NOT_POSSIBLE = "not possible: the session has one utterance ('a-d-a') after cleaning"
+# Three components (of the study's six): every kind of output, fewer animations to make.
+N_COMPONENTS = 3
+STUDY = yaml.safe_load((REPO / "config.yaml").read_text())
+FEWER_COMPONENTS = {
+    "n_components": N_COMPONENTS,
+    "claims": {**STUDY["claims"], "components": N_COMPONENTS},
+    "figures": {**STUDY["figures"], "extreme_components": 2},
+}
 
 pytestmark = pytest.mark.slow
 
@@ -64,7 +72,7 @@ def one_utterance_project(directory, *, stem=UTTERANCE, **changes):
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    directory = one_utterance_project(tmp_path_factory.mktemp("small") / "one")
+    directory = one_utterance_project(tmp_path_factory.mktemp("small") / "one", **FEWER_COMPONENTS)
     planned = snakemake(directory, "-n")
     done = snakemake(directory)
     return directory, planned, done
@@ -89,7 +97,7 @@ def test_a_session_of_one_utterance_runs_to_the_end_with_every_output(run):
     assert kept[kept["kind"] == "utterance"]["name"].tolist() == [UTTERANCE]
     assert set(selection[~selection["kept"]]["name"]) <= set(BAD_MARKERS)
     metrics = read_table(results / "evaluation/metrics.csv")
-    assert metrics.groupby("model").size().to_dict() == {m: 6 for m in MODELS}
+    assert metrics.groupby("model").size().to_dict() == {m: N_COMPONENTS for m in MODELS}
     for path in ["report.html", "audit/audit.html", "guides/suggested.csv", "figures/fig7_marker_error.svg",
                  *[f"explorer/{m}.html" for m in MODELS], *[f"models/{m}.json" for m in MODELS]]:
         assert (results / path).stat().st_size > 0, path
@@ -121,10 +129,10 @@ def test_the_run_ends_with_a_summary_of_what_it_found(run):
     n_markers = 30 - len(BAD_MARKERS)
     assert f"session: 1 recording file, {n_markers} of 30 markers kept, 1 of 1 utterance kept, " in summary
     for model in MODELS:
-        row = frames[(frames["model"] == model) & (frames["components"] == 6)].iloc[0]
+        row = frames[(frames["model"] == model) & (frames["components"] == N_COMPONENTS)].iloc[0]
         assert (
             f"{100 * row['variance_explained']:6.2f} % variance explained, "
-            f"{row['mean_marker_error_mm']:.3f} mm mean marker error (6 components)"
+            f"{row['mean_marker_error_mm']:.3f} mm mean marker error ({N_COMPONENTS} components)"
         ) in summary, model
     in_sample = int(read_table(directory / "results/evaluation/claims.csv")["holds"].sum())
     assert f"claims: {in_sample} of 10 hold in sample" in summary

@@ -1,6 +1,8 @@
-"""Run the whole workflow with Snakemake on a reduced simulated corpus and check its numbers."""
+"""Run the whole workflow with Snakemake on a reduced simulated corpus and check its numbers.
 
-import filecmp
+Most tests read the session's shared run of the trimmed study (tests/workflow/conftest.py);
+that a rerun gives the same bytes is checked in test_same_bytes.py, on the same run."""
+
 import json
 import os
 import re
@@ -16,6 +18,7 @@ import yaml
 from gnome.audit import markdown_text
 from oracle import naive_metrics
 from samples import REDUCED_CORPUS
+from trimmed import TRIMMED, copy_run, run_trimmed
 
 REPO = Path(__file__).resolve().parents[2]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -41,27 +44,22 @@ def snakemake(directory, *args):
     return subprocess.run(command, capture_output=True, text=True, cwd=directory, env={**os.environ, "PYTHONHASHSEED": "0"})
 
 
-def run_in(directory):
-    directory.mkdir(parents=True, exist_ok=True)
-    # A project folder of its own: the study's config, with the reduced corpus on top.
-    shutil.copy(REPO / "config.yaml", directory / "config.yaml")
-    (directory / "reduced.yaml").write_text(yaml.safe_dump(REDUCED))
-    # The README's command: the study and its HTML report.
-    done = snakemake(directory, "--report-after-run", "--report", "results/report.html")
-    assert done.returncode == 0, done.stderr[-5000:]
-    return directory
+# The trimmed study's components (its config's n_components).
+N_COMPONENTS = TRIMMED["n_components"]
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    return run_in(tmp_path_factory.mktemp("study"))
+def run(trimmed_study):
+    """The trimmed study's project folder, after the README's command (the study and its report)."""
+    directory, _ = trimmed_study
+    return directory
 
 
 def test_cleaning_keeps_the_reliable_markers_and_utterances(run):
     selection = pd.read_csv(run / "results/clean/selection.csv")
     kept = selection[selection["kept"]]
     assert set(kept[kept["kind"] == "utterance"]["name"]) == {
-        f"{v}-{c}-{v}" for v in ("a", "i") for c in ("d", "p", "l", "sh")
+        f"{v}-{c}-{v}" for v in ("a", "i") for c in ("d", "p", "l")
     }
     dropped_markers = set(selection[(selection["kind"] == "marker") & ~selection["kept"]]["name"])
     assert dropped_markers == {"RFH", "LNOS", "RJWA"}
@@ -77,7 +75,7 @@ def test_metrics_equal_an_independent_implementation(run):
     coords = frames["coords"]
     markers = frames["markers"].tolist()
     metrics = pd.read_csv(run / "results/evaluation/metrics.csv")
-    assert metrics.groupby("model").size().to_dict() == {m: 6 for m in MODELS}
+    assert metrics.groupby("model").size().to_dict() == {m: N_COMPONENTS for m in MODELS}
     for name in MODELS:
         document = json.loads((run / f"results/models/{name}.json").read_text())
         assert document["markers"] == markers
@@ -88,7 +86,7 @@ def test_metrics_equal_an_independent_implementation(run):
                 axes = ["xyz".index(a) for a in component["guide_axes"]]
                 guides.append([markers.index(m) * 3 + a for m in component["guide_markers"] for a in axes])
         degree = document["components"][0]["degree"]
-        expected = naive_metrics(coords, 6, degree, guides)
+        expected = naive_metrics(coords, N_COMPONENTS, degree, guides)
         ours = metrics[metrics["model"] == name].sort_values("components")
         for column, values in expected.items():
             np.testing.assert_allclose(ours[column], values, rtol=1e-6, err_msg=f"{name} {column}")
@@ -138,11 +136,11 @@ def test_animations_and_their_exports_show_each_component_from_its_minimum_to_it
 
     for name in MODELS:
         model = Model.load(run / f"results/models/{name}.json")
-        for k, component in enumerate(COMPONENTS[name.split("-")[0]]):
+        for k, component in enumerate(COMPONENTS[name.split("-")[0]][:N_COMPONENTS]):
             stem = run / f"results/animations/{name}/{component}"
             with Image.open(stem.with_suffix(".gif")) as gif:
                 assert gif.n_frames == 24 and stem.with_suffix(".gif").stat().st_size < 500_000
-            scores = np.zeros((2, 6))
+            scores = np.zeros((2, N_COMPONENTS))
             scores[:, k] = [model.score_min_[k], model.score_max_[k]]
             low, high = model.inverse_transform(scores).reshape(2, -1, 3)
             for suffix in (".c3d", ".trc"):
@@ -176,40 +174,10 @@ def test_the_audit_notebook_ran_and_traces_the_inputs(run):
     assert inputs.loc["results/corpus/recordings/a-d-a.c3d", "sha256"] == checksum
 
 
-def test_a_second_run_has_nothing_to_do(run):
-    again = snakemake(run, "--dry-run")
+def test_a_second_run_has_nothing_to_do(run, numba_cache):
+    again = run_trimmed(run, numba_cache, "--dry-run")
     assert again.returncode == 0, again.stderr[-3000:]
     assert "Nothing to be done" in again.stdout + again.stderr
-
-
-def test_reruns_give_the_same_bytes(run, tmp_path):
-    other = run_in(tmp_path / "again")
-    compared = set()
-    for path in sorted((run / "results").rglob("*")):
-        relative = path.relative_to(run)
-        if not path.is_file() or relative.parts[1] in ("logs", "benchmarks") or path.name == "report.html":
-            continue
-        assert filecmp.cmp(path, other / relative, shallow=False), relative
-        compared.add(relative.as_posix())
-    expected = {
-        "results/corpus/truth.csv",
-        "results/aligned/frames.npz",
-        "results/models/guided-cubic.json",
-        "results/evaluation/metrics.csv",
-        "results/evaluation/claims.csv",
-        "results/evaluation/bootstrap.csv",
-        "results/figures/fig4_variance_explained.svg",
-        "results/figures/fig3_extremes/guided-cubic.svg",
-        "results/guides/order.csv",
-        "results/explorer/guided-cubic.html",
-        "results/animations/guided-cubic/1-jaw-open-close.gif",
-        "results/animations/guided-cubic/1-jaw-open-close.c3d",
-        "results/animations/guided-cubic/1-jaw-open-close.trc",
-        "results/audit/audit.ipynb",
-        "results/audit/audit.html",
-    }
-    assert expected <= compared
-    assert sum(name.startswith("results/corpus/recordings/") and name.endswith(".c3d") for name in compared) == 10
 
 
 def test_lint_and_format_are_clean():
@@ -256,14 +224,16 @@ def test_an_explorer_page_per_model_embeds_its_model_and_the_encoded_utterances(
 
 
 def own_session(directory, guide_markers=None):
-    """A project folder with C3D files of its own (written by the simulator) and no truth."""
+    """A project folder with C3D files of its own (written by the simulator: the trimmed corpus,
+    with its number of components) and no truth."""
     from gnome.synth import simulate_corpus, write_corpus
 
     directory.mkdir(parents=True)
-    corpus = simulate_corpus(**REDUCED["simulation"])
+    corpus = simulate_corpus(**TRIMMED["simulation"])
     write_corpus(corpus, directory / "c3d", directory / "unused-truth.csv")
     shutil.copy(REPO / "config.yaml", directory / "config.yaml")
-    own = {"corpus": {"simulate": False, "recordings": ["c3d/*.c3d"]}}
+    own = {key: value for key, value in TRIMMED.items() if key != "simulation"}
+    own["corpus"] = {"simulate": False, "recordings": ["c3d/*.c3d"]}
     if guide_markers is not None:
         paper = yaml.safe_load((REPO / "config.yaml").read_text())["guide_sets"]["paper"]
         paper[0]["markers"] = guide_markers
@@ -276,17 +246,27 @@ def test_own_recordings_run_without_ground_truth(tmp_path):
     directory = own_session(tmp_path / "own")
     # The animations' mesh from config, by marker names.
     own = yaml.safe_load((directory / "reduced.yaml").read_text())
-    own["figures"] = {"mesh_triangles": [["ULC", "LMC", "LLC"], ["ULC", "RMC", "LLC"]]}
+    own["figures"] = {**own["figures"], "mesh_triangles": [["ULC", "LMC", "LLC"], ["ULC", "RMC", "LLC"]]}
     (directory / "reduced.yaml").write_text(yaml.safe_dump(own))
-    done = snakemake(directory)
+    # Every output is planned, none from a truth or a simulation ...
+    plan = snakemake(directory, "--dry-run", "--quiet", "rules")
+    assert plan.returncode == 0, plan.stderr[-5000:]
+    planned = set(re.findall(r"^(\w+)\s+\d+$", plan.stdout, re.M))
+    assert {"render_audit", "build_explorer", "plot_extremes"} <= planned, plan.stdout
+    assert not {"compare_ground_truth", "simulate_corpus"} & planned, plan.stdout
+    # ... and the run makes what reads the recordings and the mesh (the study's other rules, on
+    # recordings of one's own, run in tests/workflow/test_own_sessions.py).
+    outputs = ["results/evaluation/metrics.csv", "results/audit/audit.ipynb", "results/explorer/guided-cubic.html",
+               "results/figures/fig3_extremes/guided-cubic.png", "results/animations/guided-cubic/1-jaw-open-close.gif"]
+    done = snakemake(directory, *outputs)
     assert done.returncode == 0, done.stderr[-5000:]
     metrics = pd.read_csv(directory / "results/evaluation/metrics.csv")
-    assert len(metrics) == 24
+    assert len(metrics) == len(MODELS) * N_COMPONENTS
     assert not (directory / "results/evaluation/ground_truth.csv").exists()
     assert not (directory / "results/corpus").exists()
     audit = (directory / "results/audit/audit.ipynb").read_text()
     assert "There is no ground truth for these recordings" in audit and "c3d/a-d-a.c3d" in audit
-    log = (directory / "results/logs/animate_component/guided-cubic/1-jaw-open-close.log").read_text()
+    log = (directory / "results/logs/animate_model/guided-cubic.log").read_text()
     assert "24 frames" in log and "2 triangles" in log
 
 
@@ -326,7 +306,7 @@ def test_the_cli_round_trips_recordings_with_the_error_metrics_report(run, tmp_p
         assert main(["encode", model, *recordings, "-o", str(tmp_path / "parameters.csv")]) == 0
         outputs = [str(tmp_path / "decoded.c3d"), str(tmp_path / "decoded.trc")]
         assert main(["decode", model, str(tmp_path / "parameters.csv"), "-o", outputs[0], "-o", outputs[1]]) == 0
-        expected = metrics[(metrics["model"] == name) & (metrics["components"] == 6)]["mean_marker_error_mm"].item()
+        expected = metrics[(metrics["model"] == name) & (metrics["components"] == N_COMPONENTS)]["mean_marker_error_mm"].item()
         for output in outputs:
             decoded = read_recording(output)
             assert decoded.markers == frames["markers"].tolist()
@@ -363,15 +343,19 @@ def test_the_haskins_example_runs_on_real_ema_recordings(tmp_path):
     assert (directory / "results/figures/fig3_extremes/guided-cubic.png").stat().st_size > 1000
 
 
-def test_two_dimensional_midsagittal_tables_run_end_to_end(tmp_path):
-    """MOCHA-like 2-D data: whitespace tables of time and x, y per coil in 1/100 mm."""
+def test_two_dimensional_midsagittal_tables_are_read_fitted_and_drawn(tmp_path):
+    """MOCHA-like 2-D data: whitespace tables of time and x, y per coil in 1/100 mm.
+
+    The run makes the frames, the models, their metrics and three figures; every rule runs on
+    2-D data in tests/workflow/test_own_sessions.py (a MOCHA track, run end to end).
+    """
     from gnome.synth import ARTICULATORS, MARKERS, articulate, simulate_corpus
 
     directory = tmp_path / "ema2d"
     (directory / "tables").mkdir(parents=True)
     coils = ["ULC", "LLC", "CHN", "SUB1", "SUB2", "NTIP"]
     index = [MARKERS.index(c) for c in coils]
-    corpus = simulate_corpus(**REDUCED["simulation"])
+    corpus = simulate_corpus(**TRIMMED["simulation"])
     rng = np.random.default_rng(0)
     for utterance, rows in corpus.truth.groupby("utterance", sort=False):
         face = articulate(rows[list(ARTICULATORS)].to_numpy())[:, index, 1:]  # (y, z): midsagittal
@@ -404,7 +388,9 @@ def test_two_dimensional_midsagittal_tables_run_end_to_end(tmp_path):
     }
     (directory / "config.yaml").write_text(yaml.safe_dump(config))
     (directory / "reduced.yaml").write_text(yaml.safe_dump({}))
-    done = snakemake(directory)
+    figures = ("fig1_marker_layout", "fig3_extremes/guided-cubic", "fig4_variance_explained")
+    outputs = ["results/evaluation/metrics.csv", *[f"results/figures/{name}.png" for name in figures]]
+    done = snakemake(directory, *outputs)
     assert done.returncode == 0, done.stderr[-5000:]
     frames = np.load(directory / "results/aligned/frames.npz", allow_pickle=False)
     assert frames["coords"].shape[1:] == (6, 2)
@@ -416,7 +402,7 @@ def test_two_dimensional_midsagittal_tables_run_end_to_end(tmp_path):
     order = document["markers"]
     ulc, llc = order.index("ULC"), order.index("LLC")
     assert document["components"][1]["guide_columns"] == [2 * ulc, 2 * ulc + 1, 2 * llc, 2 * llc + 1]
-    for name in ("fig1_marker_layout", "fig3_extremes/guided-cubic", "fig4_variance_explained"):
+    for name in figures:
         assert (directory / f"results/figures/{name}.png").stat().st_size > 1000
 
 
@@ -449,14 +435,14 @@ def test_the_full_sweep_is_planned_one_job_per_combination(tmp_path):
     assert int(counts["align_heads_sweep"]) == len(config["alignments"])
 
 
-def test_a_reduced_sweep_runs_and_adding_a_guide_set_runs_only_its_jobs(run, tmp_path):
+def test_a_reduced_sweep_runs_and_adding_a_guide_set_runs_only_its_jobs(run, numba_cache, tmp_path):
     # A copy of the study's folder (times preserved, so the study is not rerun).
-    run = Path(shutil.copytree(run, tmp_path / "sweep", symlinks=True))
-    (run / "sweep.yaml").write_text(yaml.safe_dump({**REDUCED, **SWEEP}))
-    done = snakemake_with(run, "sweep.yaml", "sweep")
+    run = copy_run(run, tmp_path / "sweep")
+    (run / "sweep.yaml").write_text(yaml.safe_dump({**TRIMMED, **SWEEP}))
+    done = run_trimmed(run, numba_cache, "sweep", configfile="sweep.yaml")
     assert done.returncode == 0, done.stderr[-5000:]
     summary = pd.read_csv(run / "results/sweep/summary.csv")
-    assert len(summary) == 3 * 2 * 6
+    assert len(summary) == 3 * 2 * N_COMPONENTS
     assert set(summary["guide_set"]) == {"plain", "paper", "chin-only"}
     assert (summary["heldout_mean_marker_error_mm"] > summary["mean_marker_error_mm"]).all()
     # The sweep's paper guided cubic is the study's guided cubic model.
@@ -465,17 +451,8 @@ def test_a_reduced_sweep_runs_and_adding_a_guide_set_runs_only_its_jobs(run, tmp
     swept = summary[(summary["guide_set"] == "paper") & (summary["degree"] == 3)]["variance_explained"].to_numpy()
     np.testing.assert_allclose(swept, study, rtol=1e-12)
     more = {**SWEEP, "sweep": {**SWEEP["sweep"], "guide_sets": [*SWEEP["sweep"]["guide_sets"], "lips-first"]}}
-    (run / "sweep.yaml").write_text(yaml.safe_dump({**REDUCED, **more}))
-    plan = snakemake_with(run, "sweep.yaml", "sweep", "--dry-run", "--quiet", "rules")
+    (run / "sweep.yaml").write_text(yaml.safe_dump({**TRIMMED, **more}))
+    plan = run_trimmed(run, numba_cache, "sweep", "--dry-run", "--quiet", "rules", configfile="sweep.yaml")
     counts = dict(re.findall(r"^(\w+)\s+(\d+)$", plan.stdout, re.M))
     assert int(counts["evaluate_sweep_model"]) == 2  # lips-first at degrees 1 and 3
     assert "align_heads_sweep" not in counts and "fit_model" not in counts
-
-
-def snakemake_with(directory, configfile, *args):
-    command = [
-        *SNAKEMAKE, "--snakefile", str(REPO / "Snakefile"), "--directory", str(directory),
-        "--configfile", str(directory / configfile),
-        "--workflow-profile", str(REPO / "workflow" / "profiles" / "default"), *args,
-    ]
-    return subprocess.run(command, capture_output=True, text=True, cwd=directory)

@@ -1,4 +1,13 @@
-"""The fitting engine of :class:`gnome.Model`: the sequential procedure without residual copies.
+"""The compiled engine of :class:`gnome.Model`: the sequential procedure without residual copies.
+
+:class:`gnome.Model` takes it for inputs above a size threshold (``solver="auto"``)
+or when asked (``solver="compiled"``); :mod:`gnome._numpy_engine` is the same
+procedure as written, for small inputs.  Both return a
+:class:`gnome._contract.Fitted`.  numba is imported by the first compiled loop
+called (:func:`_compiled`), so importing this module does not load it.  It is one
+module of some 700 lines on purpose: its four procedures share the passes, the
+residual operator and the thread policy below, and split apart each would reach
+into the others' private helpers.
 
 The naive procedure rewrites the whole residual ``R`` after every component.
 Here the residual is never materialised.  With ``X0 = X - mean`` and, for each
@@ -12,7 +21,7 @@ a nearly orthonormal basis; never normal equations of the monomials).  The thin 
 Gram-Schmidt with reorthogonalisation ("twice is enough": orthonormal to
 rounding for any basis of full numerical rank).
 
-Guided models (any degree, any solver) read X twice in all, and copy one
+Guided models (any degree, with or without the covariance) read X twice in all, and copy one
 guide's columns at a time:
 
 1. one pass for the mean and the total sum of squares;
@@ -25,7 +34,7 @@ guide's columns at a time:
 
 Plain models keep the residual covariance ``C`` (updated by ``C -= M^T M``) and
 take each direction as its top eigenvector, or find it with a Lanczos solver
-without any covariance (solver "passes").  Linear plain models need nothing
+without any covariance (``covariance=False``).  Linear plain models need nothing
 but the covariance, whose eigenvectors are the directions, and one final pass
 for the range of the scores.  Polynomial plain models read X once per
 component: the pass that computes the score ``s = R d`` block by block also
@@ -60,15 +69,27 @@ from __future__ import annotations
 
 import threading
 from contextlib import contextmanager
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg.lapack import dsyevr
 from scipy.sparse.linalg import LinearOperator, svds
 from threadpoolctl import ThreadpoolController
 
-SOLVERS = ("auto", "covariance", "passes")
-# Above this many variables "auto" keeps no n_vars x n_vars covariance.
+from ._contract import (
+    DEGENERATE_SHARE,
+    RANK_TOLERANCE,
+    Fitted,
+    check_finite,
+    fix_sign as _fix_sign,
+    no_data_variance_error,
+    no_variance_error as _no_variance_error,
+    rank_error as _rank_error,
+    score_variance_error,
+)
+
+# The values of ``covariance``: True keeps the n_vars x n_vars covariance of the
+# residual, False never forms it, "auto" keeps it up to MAX_COVARIANCE_VARS variables.
+COVARIANCE_CHOICES = ("auto", True, False)
 MAX_COVARIANCE_VARS = 4096
 # A working block holds about this many float64 values (2 MiB): small enough to
 # stay in cache between the operations of one pass, large enough for BLAS.
@@ -93,11 +114,6 @@ FIRST_PASS_SHARE = 4
 # largest guide holds more than this share of the columns work on the
 # covariance instead.
 MAX_GUIDE_SHARE = 0.5
-# A guide whose residual sum of squares is below this share of the total is empty.
-DEGENERATE_SHARE = 1e-24
-# Basis columns whose QR diagonal falls below this share of the largest are
-# linearly dependent: the score takes too few distinct values.
-RANK_TOLERANCE = 1e-10
 # The one-pass regression multiplies rounding errors by the condition number of
 # the basis fixed before the pass; above this the component takes a second pass.
 BASIS_CONDITION_LIMIT = 1e3
@@ -108,19 +124,6 @@ GRAM_CONDITION_LIMIT = 1e2
 # each summing its blocks in order, so the sums are the same whether the lanes
 # run at once or one after the other.
 LANES = 2
-
-
-def check_finite(X, name="X"):
-    """Refuse NaN or inf in ``X``, block by block, naming the first bad frame and column."""
-    for start, block in blocks(X):
-        bad = ~np.isfinite(block)
-        if bad.any():
-            count = sum(int((~np.isfinite(b)).sum()) for _, b in blocks(X))
-            rows, cols = np.nonzero(bad)
-            raise ValueError(
-                f"{name} holds {count} NaN or inf values (first at frame {start + rows[0]}, "
-                f"column {cols[0]}); fill or drop missing samples before fitting"
-            )
 
 
 def block_rows(X, values=BLOCK_VALUES, *, buffered=True, share=MAX_BLOCK_SHARE):
@@ -202,19 +205,6 @@ def _needs_copy(X):
     return X.dtype != np.float64 or not X.flags.c_contiguous
 
 
-@dataclass
-class Fitted:
-    mean: np.ndarray
-    total: float
-    remaining: np.ndarray
-    directions: list
-    coefficients: list
-    score_mean: np.ndarray
-    score_std: np.ndarray
-    score_min: np.ndarray
-    score_max: np.ndarray
-
-
 # ---------------------------------------------------------------------- small algebra
 def _top_eigenvectors(matrix, count):
     """Unit eigenvectors of the ``count`` largest eigenvalues of a symmetric matrix, largest
@@ -236,13 +226,6 @@ def _top_eigenvectors(matrix, count):
 def _top_eigenvector(matrix):
     """Unit eigenvector of the largest eigenvalue of a symmetric matrix, largest entry positive."""
     return _fix_sign(_top_eigenvectors(matrix, 1)[:, 0])
-
-
-def _fix_sign(direction):
-    largest = np.argmax(np.abs(direction))
-    if direction[largest] < 0:
-        direction = -direction
-    return np.ascontiguousarray(direction)
 
 
 def _solve_upper(triangular, right):
@@ -273,16 +256,9 @@ def _is_full_rank(triangular):
     return bool(_compiled().is_full_rank(triangular, RANK_TOLERANCE))
 
 
-def _rank_error(label, degree):
-    return ValueError(
-        f"component {label}: its score takes fewer than {degree + 1} distinct values, "
-        f"too few for a degree-{degree} polynomial"
-    )
-
-
 def _checked_stats(score_mean, score_std, n, floor, label):
     if score_std <= np.sqrt(floor / n):
-        raise ValueError(f"component {label}: its score has no variance")
+        raise score_variance_error(label)
     return score_mean, score_std
 
 
@@ -294,14 +270,6 @@ def _score_basis(scores, score_mean, score_std, degree, label, out):
     if not _is_full_rank(T):
         raise _rank_error(label, degree)
     return T
-
-
-def _no_variance_error(label, columns):
-    where = "all columns" if columns is None else f"the guide columns {columns.tolist()}"
-    return ValueError(
-        f"component {label}: {where} have no variance left in the residual "
-        "(constant, or fully explained by earlier components)"
-    )
 
 
 # ---------------------------------------------------------------------- passes over X
@@ -484,23 +452,23 @@ def _lanczos_direction(residual, n, p, label):
 
 
 # ---------------------------------------------------------------------- the procedures
-def fit_components(X, *, guides, n_components, degree, solver, label):
+def fit_components(X, *, guides, n_components, degree, covariance, label):
     """Run the sequential procedure on ``X`` (n_frames, n_vars); see the module docstring.
 
     guides : None (plain) or a list of n_components integer column arrays.
+    covariance : one of COVARIANCE_CHOICES.
     label : callable giving a component's name for error messages.
     """
-    covariance = solver == "covariance" or (solver == "auto" and X.shape[1] <= MAX_COVARIANCE_VARS)
-    if guides is None and not covariance:
+    keep = covariance is True or (covariance == "auto" and X.shape[1] <= MAX_COVARIANCE_VARS)
+    if guides is None and not keep:
         # The Lanczos solver's own products run faster on every BLAS thread.
-        return _fit_components(X, guides=guides, n_components=n_components, degree=degree, solver=solver, label=label)
+        return _fit_components(X, guides, n_components, degree, keep, label)
     with _lanes.active():
-        return _fit_components(X, guides=guides, n_components=n_components, degree=degree, solver=solver, label=label)
+        return _fit_components(X, guides, n_components, degree, keep, label)
 
 
-def _fit_components(X, *, guides, n_components, degree, solver, label):
+def _fit_components(X, guides, n_components, degree, covariance, label):
     p = X.shape[1]
-    covariance = solver == "covariance" or (solver == "auto" and p <= MAX_COVARIANCE_VARS)
     if guides is not None:
         largest = max(columns.size for columns in guides)
         if degree == 1 and covariance and largest > MAX_GUIDE_SHARE * p:
@@ -514,7 +482,7 @@ def _fit_components(X, *, guides, n_components, degree, solver, label):
 def _first_pass_checked(X, *, covariance):
     mean, total, cross = _first_pass(X, covariance=covariance)
     if total <= 0.0:
-        raise ValueError("X has no variance: every frame is the same")
+        raise no_data_variance_error()
     return mean, total, cross
 
 
@@ -566,7 +534,7 @@ def _fit_guided(X, guides, n_components, degree, label):
         coefficients.append(_solve_upper(triangulars[k], projection))
         left -= float(np.einsum("ij,ij->", projection, projection))
         remaining[k] = left
-    return Fitted(mean, total, remaining, directions, coefficients, *stats)
+    return Fitted(mean, total, remaining, directions, coefficients, *stats, routes=("guided",) * n_components)
 
 
 def _recursive_projections(products, gram, m, count):
@@ -616,7 +584,7 @@ def _fit_linear_covariance(X, guides, n_components, label):
             score_squares = float(direction @ along[columns])
         score_std = np.sqrt(score_squares / n)
         if score_std <= np.sqrt(floor / n):
-            raise ValueError(f"component {label(k)}: its score has no variance")
+            raise score_variance_error(label(k))
         # Basis [1, z] with z = s / std is orthogonal with norms sqrt(n): Q = P / sqrt(n), T = sqrt(n) I.
         slope = along / (score_std * root)
         coefficient = np.zeros((2, p))
@@ -633,7 +601,7 @@ def _fit_linear_covariance(X, guides, n_components, label):
     # The range of the scores, as transform computes them, in one final pass.
     all_columns = [np.arange(p)] * n_components if plain else guides
     stats[2], stats[3] = linear_score_ranges(X, mean, all_columns, directions, coefficients, stats[0], stats[1])
-    return Fitted(mean, total, remaining, directions, coefficients, *stats)
+    return Fitted(mean, total, remaining, directions, coefficients, *stats, routes=("covariance",) * n_components)
 
 
 def _fit_plain(X, n_components, degree, covariance, label):
@@ -648,7 +616,7 @@ def _fit_plain(X, n_components, degree, covariance, label):
     mean, total, cross = _first_pass_checked(X, covariance=covariance)
     floor = DEGENERATE_SHARE * total
     residual = _Residual(X, mean, n_components * m)
-    directions, coefficients = [], []
+    directions, coefficients, routes = [], [], []
     stats = np.zeros((4, n_components))
     remaining = np.zeros(n_components)
     left = total
@@ -664,7 +632,7 @@ def _fit_plain(X, n_components, degree, covariance, label):
             direction, singular = _lanczos_direction(residual, n, p, label(k))
             scale = singular / np.sqrt(n)
         if scale <= np.sqrt(floor / n):
-            raise ValueError(f"component {label(k)}: its score has no variance")
+            raise score_variance_error(label(k))
         # The Hermite rows F go where the component's basis will be kept.
         hermite = residual.bases[residual.size : residual.size + m]
         scores, product, (score_sum, score_squares, score_min, score_max), gram = _score_pass(
@@ -686,7 +654,9 @@ def _fit_plain(X, n_components, degree, covariance, label):
         status, triangular, projection, coefficient, weights = compiled.gram_regression(
             gram, basis_residual, scale / score_std, -score_mean / score_std, GRAM_CONDITION_LIMIT, RANK_TOLERANCE
         )
+        route = "gram"
         if status:
+            route = "orthonormalised"
             # Q from the QR of F = T_F^T Q, in place, and kept as the basis; then P = T^T Q
             # with T = Q P^T, and Q R = T_F^-T F R unless cond(T_F) is too large for it.
             status, triangular, projection, coefficient = compiled.basis_regression(
@@ -695,6 +665,7 @@ def _fit_plain(X, n_components, degree, covariance, label):
             if status == 1:
                 raise _rank_error(label(k), degree)
             if status == 2:
+                route = "second pass"
                 projection = residual.project(hermite)
                 coefficient = _solve_upper(triangular, projection)
             weights = projection
@@ -703,10 +674,11 @@ def _fit_plain(X, n_components, degree, covariance, label):
         if cross is not None:
             cross -= projection.T @ projection
         residual.add(m, weights)
+        routes.append(route)
         directions.append(direction)
         stats[:, k] = score_mean, score_std, score_min, score_max
         remaining[k] = left
-    return Fitted(mean, total, remaining, directions, coefficients, *stats)
+    return Fitted(mean, total, remaining, directions, coefficients, *stats, routes=tuple(routes))
 
 
 # ---------------------------------------------------------------------- score ranges

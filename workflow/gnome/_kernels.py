@@ -33,6 +33,11 @@ fit gave other last digits on a first run (compiling) than from the cache, and
 on CPUs with other vector widths or ``NUMBA_CPU_NAME=generic``.  Dot products
 keep four running sums in a fixed order instead (:func:`_dot`).  BLAS is
 scipy's, called by symbol; its kernels are picked per CPU (docs/reproducibility.md).
+
+Only the compiled engine (:mod:`gnome._engine`) imports this module, and only when
+its first loop runs, so a fit by the numpy engine never loads numba.  The loops
+stay in one module of some 700 lines: most of them call the BLAS symbols and
+the small compiled helpers defined at its top.
 """
 
 from __future__ import annotations

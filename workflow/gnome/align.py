@@ -25,6 +25,9 @@ Diagnostics: every fit carries the per-frame ``residual`` (RMS distance of the
 reference markers from the reference after the fit), the per-marker
 ``distances`` and the ``conditioning`` of the reference configuration;
 :func:`flag_frames` lists frames that fit badly, with reasons.
+
+The module is a little over 600 lines: the four fits, the reference shape and the
+diagnostics share one frame convention and weight handling, stated once here.
 """
 
 from __future__ import annotations

@@ -15,14 +15,16 @@ midsagittal panel (anterior-vertical) for 2-D data, axes labelled by direction, 
 over the markers drawn at each frame over the neutral face (every score zero) in grey. And it is
 written as a marker recording (:func:`sweep_recording`, then :func:`gnome.io.write_c3d` or
 :func:`gnome.io.write_trc`) with the model's marker names, at the GIF's frame rate, so it plays
-in Mokka, Blender or Vicon tools.
+in Mokka, Blender or Vicon tools. :func:`model_animations` gives all of it for every component of
+a model, over the model's one mesh (:func:`gnome.mesh.model_triangles`, the mesh of Figure 3 and
+of the explorer page too).
 
 Coordinates are the model's: mm, in the head frame the model was fitted in, in the anatomical
 frame of :mod:`gnome.axes` (lateral + towards the speaker's left, anterior, vertical; 2-D:
 anterior, vertical).
 
-matplotlib and Pillow are imported only by the functions that draw, so the workflow can name
-its animation files (:func:`component_slug`) without loading them.
+matplotlib and Pillow are imported only by the functions that draw, so the sweeps and the
+file names (:func:`component_slug`) are at hand without loading them.
 """
 
 from __future__ import annotations
@@ -35,18 +37,33 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .files import read_triangles
+from .files import atomic_path
+from .mesh import (
+    AXIS_LABELS_2D,
+    AXIS_LABELS_3D,
+    FRONTAL,
+    FRONTAL_TITLE,
+    MIDSAGITTAL,
+    MIDSAGITTAL_TITLE,
+    PROFILE,
+    PROFILE_TITLE,
+    as_triangles,
+    mesh_edges,
+    model_triangles,
+)
+from .recording import Recording
 
 __all__ = [
     "FRAME_DURATION_MS",
     "SWEEP_FRAMES",
+    "ComponentAnimation",
     "Sweep",
     "SweepFigure",
     "animation_images",
     "component_slug",
     "component_sweep",
     "gif_bytes",
-    "mesh_triangles",
+    "model_animations",
     "sweep_recording",
     "sweep_scores",
     "write_gif",
@@ -200,64 +217,9 @@ def component_sweep(
     )
 
 
-def mesh_triangles(markers: Sequence[str], neutral, triangles=None, *, setting: str = "figures.mesh_triangles") -> np.ndarray:
-    """The mesh over the markers: a triangle list by marker names, or one made from the neutral face.
-
-    Parameters
-    ----------
-    markers : sequence of str
-        The model's marker names, in column order.
-    neutral : array_like, shape (n_markers, 3) or (n_markers, 2)
-        Neutral marker positions (mm); without ``triangles`` the mesh is
-        :func:`gnome.plots.face_mesh` of their frontal (lateral-vertical) view, or of the plane of 2-D data.
-    triangles : sequence of [str, str, str], or str or path, optional
-        Triangles by marker names, e.g. from config, or a triangle file
-        (:func:`gnome.files.read_triangles`); each name must be one of ``markers``.
-    setting : str
-        What the triangle list is called in error messages.
-
-    Returns
-    -------
-    triangles : ndarray of int, shape (n_triangles, 3)
-        Marker indices into ``markers``.
-    """
-    markers = [str(name) for name in markers]
-    neutral = np.asarray(neutral, dtype=float)
-    if neutral.ndim != 2 or neutral.shape != (len(markers), neutral.shape[1]) or neutral.shape[1] not in (2, 3):
-        raise ValueError(
-            f"mesh_triangles: neutral must have shape ({len(markers)}, 3) or ({len(markers)}, 2), got {neutral.shape}"
-        )
-    if triangles is None:
-        from .plots import face_mesh
-
-        frontal = neutral[:, [0, 2]] if neutral.shape[1] == 3 else neutral
-        return face_mesh(frontal)
-    if isinstance(triangles, (str, os.PathLike)):
-        triangles = read_triangles(triangles, markers=markers)
-    if isinstance(triangles, bytes):
-        raise ValueError(f"{setting}: must be a list of [marker, marker, marker], got {triangles!r}")
-    index = {name: position for position, name in enumerate(markers)}
-    result = []
-    for number, triangle in enumerate(triangles):
-        if isinstance(triangle, (str, bytes)) or len(triangle) != 3:
-            raise ValueError(f"{setting}[{number}]: a triangle names 3 markers, got {triangle!r}")
-        for name in triangle:
-            if str(name) not in index:
-                raise ValueError(
-                    f"{setting}[{number}]: marker {str(name)!r} is not one of the model's markers "
-                    f"(markers are: {', '.join(markers)})"
-                )
-        if len({str(name) for name in triangle}) != 3:
-            raise ValueError(f"{setting}[{number}]: a triangle names 3 different markers, got {list(triangle)}")
-        result.append([index[str(name)] for name in triangle])
-    return np.array(result, dtype=int).reshape(-1, 3)
-
-
 def sweep_recording(sweep: Sweep, *, source: str | None = None):
-    """The sweep as a :class:`gnome.io.Recording` (frames, the model's markers, ``sweep.rate_hz``),
+    """The sweep as a :class:`gnome.recording.Recording` (frames, the model's markers, ``sweep.rate_hz``),
     for :func:`gnome.io.write_c3d` and :func:`gnome.io.write_trc`."""
-    from .io import Recording
-
     return Recording(coords=sweep.positions, markers=list(sweep.markers), rate_hz=sweep.rate_hz, source=source)
 
 
@@ -267,11 +229,9 @@ def sweep_recording(sweep: Sweep, *, source: str | None = None):
 
 def _views_and_labels(n_dims: int):
     """The panels ((horizontal, vertical) columns, title) and axis labels of n_dims-D sweeps, as the figures have them."""
-    from .plots import AXIS_LABELS_2D, AXIS_LABELS_3D, FRONTAL_TITLE, MIDSAGITTAL_TITLE, PROFILE_TITLE
-
     if n_dims == 2:
-        return (((0, 1), MIDSAGITTAL_TITLE),), AXIS_LABELS_2D
-    return (((0, 2), FRONTAL_TITLE), ((1, 2), PROFILE_TITLE)), AXIS_LABELS_3D
+        return ((MIDSAGITTAL, MIDSAGITTAL_TITLE),), AXIS_LABELS_2D
+    return ((FRONTAL, FRONTAL_TITLE), (PROFILE, PROFILE_TITLE)), AXIS_LABELS_3D
 
 
 def _limits(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
@@ -294,7 +254,7 @@ class SweepFigure:
     ----------
     sweep : Sweep
     triangles : array_like of int, shape (n_triangles, 3)
-        The mesh (:func:`mesh_triangles`); may be empty (markers only).
+        The mesh (:func:`gnome.mesh.model_triangles`); may be empty (markers only).
     title : str
         Title above the panels, e.g. the model and the component.
     dpi : float
@@ -306,11 +266,9 @@ class SweepFigure:
         from matplotlib.collections import LineCollection
         from matplotlib.figure import Figure
 
-        from .plots import _as_triangles, mesh_edges
-
         self.sweep = sweep
         self.dpi = float(dpi)
-        self.edges = mesh_edges(_as_triangles(triangles, "SweepFigure", len(sweep.markers)))
+        self.edges = mesh_edges(as_triangles(triangles, "SweepFigure", len(sweep.markers)))
         self.views, labels = _views_and_labels(sweep.n_dims)
         everything = np.concatenate([sweep.neutral[None], sweep.positions]).reshape(-1, sweep.n_dims)
         limits = {axis: _limits(everything[:, axis]) for axis in range(sweep.n_dims)}
@@ -436,8 +394,69 @@ def gif_bytes(images: Sequence, *, duration_ms: int = FRAME_DURATION_MS, colors:
 
 def write_gif(path: str | os.PathLike, images: Sequence, *, duration_ms: int = FRAME_DURATION_MS) -> None:
     """Write :func:`gif_bytes` of ``images`` to ``path``, atomically (temporary name, then rename)."""
-    from .files import atomic_path
-
     data = gif_bytes(images, duration_ms=duration_ms)
     with atomic_path(path) as temporary:
         temporary.write_bytes(data)
+
+
+@dataclass(frozen=True, eq=False)
+class ComponentAnimation:
+    """One component's animation, ready to be written.
+
+    Attributes
+    ----------
+    slug : str
+        The file name stem of the component (:func:`component_slug`), e.g. ``"1-jaw-open-close"``.
+    title : str
+        ``"{model name}: component {k}, {component name}"``: the GIF's heading and the
+        recordings' source.
+    sweep : Sweep
+    images : list of PIL.Image.Image
+        The GIF's frames (:func:`animation_images`), for :func:`write_gif`.
+    recording : gnome.recording.Recording
+        The sweep as marker recording (:func:`sweep_recording`), for :func:`gnome.io.write_c3d`
+        and :func:`gnome.io.write_trc`.
+    n_triangles : int
+        Triangles of the mesh drawn.
+    """
+
+    slug: str
+    title: str
+    sweep: Sweep
+    images: list
+    recording: Recording
+    n_triangles: int
+
+
+def model_animations(model, *, name: str, triangles=None, dpi: float = ANIMATION_DPI):
+    """The animation of every component of a model, one at a time, over the model's one mesh.
+
+    Parameters
+    ----------
+    model : gnome.Model
+        Loaded from a model file (which gives it ``markers_`` and ``n_dims_``).
+    name : str
+        The model's name, first in every title.
+    triangles : sequence of [str, str, str], or str or path, optional
+        The mesh from config (triangles by marker names, or a triangle file); default the
+        neutral face's (:func:`gnome.mesh.model_triangles`).
+    dpi : float
+        Resolution of the GIF frames.
+
+    Yields
+    ------
+    ComponentAnimation
+        In component order; the mesh is checked before the first is drawn.
+    """
+    mesh = model_triangles(model, triangles)
+    for component, component_name in enumerate(model.component_names_):
+        sweep = component_sweep(model, component)
+        title = f"{name}: component {component + 1}, {sweep.name}"
+        yield ComponentAnimation(
+            slug=component_slug(component, component_name),
+            title=title,
+            sweep=sweep,
+            images=animation_images(sweep, mesh, title=title, dpi=dpi),
+            recording=sweep_recording(sweep, source=title),
+            n_triangles=len(mesh),
+        )

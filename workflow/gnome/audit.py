@@ -6,8 +6,9 @@ the notebook stays a sequence of readable calls and every table is tested: check
 :func:`platform_table`, the Python build, the OS, numba's target CPU, the BLAS and OpenMP
 libraries and their threads), the counts of cleaning (:func:`selection_counts`,
 :func:`marker_cleaning`), the head fit's residual (:func:`residual_summary`,
-:func:`worst_utterances`), the data the models were fitted on (:func:`frames_summary`), and the
-claims and the ground truth in short form.
+:func:`worst_utterances`), the data the models were fitted on (:func:`frames_summary`), the
+claims and the ground truth in short form, and the guide design sessions named in the config
+(:func:`design_record_markdown`).
 
 :func:`clean_notebook` and :func:`notebook_html` turn the executed notebook into the files a
 reviewer reads: the notebook without the parts that change from run to run (execution times,
@@ -38,6 +39,7 @@ __all__ = [
     "PREAMBLE_NOTE",
     "claims_summary",
     "clean_notebook",
+    "design_record_markdown",
     "file_checksums",
     "frames_summary",
     "ground_truth_summary",
@@ -370,21 +372,19 @@ def worst_utterances(residual: pd.DataFrame, n: int = 5) -> pd.DataFrame:
     return table.sort_values(["mean_mm"], ascending=False, kind="stable").head(int(n))
 
 
-def frames_summary(frames: dict) -> pd.DataFrame:
-    """Size of a frames file (``gnome.files.load_frames``): frames, markers, utterances, dimensions.
+def frames_summary(frames) -> pd.DataFrame:
+    """Size of a frames file (:class:`gnome.frames.Frames`): frames, markers, utterances, dimensions.
 
     Returns
     -------
     DataFrame with columns ``quantity`` and ``value`` (int).
     """
-    coords = np.asarray(frames["coords"])
-    if coords.ndim != 3:
-        raise ValueError(f"frames: coords must have shape (n_frames, n_markers, n_dims), got {coords.shape}")
+    coords = frames.coords
     rows = [
         ("frames", coords.shape[0]),
         ("markers", coords.shape[1]),
         ("dimensions per marker", coords.shape[2]),
-        ("utterances", len(np.unique(np.asarray(frames["utterance"]).astype(str)))),
+        ("utterances", len(np.unique(frames.utterance))),
     ]
     return pd.DataFrame(rows, columns=["quantity", "value"])
 
@@ -403,6 +403,27 @@ def ground_truth_summary(ground_truth: pd.DataFrame) -> pd.DataFrame:
     _require(ground_truth, ["model", "component", "component_name", "articulator", "r", "best"], "ground_truth")
     best = ground_truth[_as_bool(ground_truth["best"])]
     return best[["model", "component", "component_name", "articulator", "r"]].reset_index(drop=True)
+
+
+_DEGREE_NAMES = {1: "linear", 2: "quadratic", 3: "cubic", 4: "quartic", 5: "quintic"}
+
+
+def design_record_markdown(record, problems: Sequence[str] = ()) -> str:
+    """A design session's record (:class:`gnome.design_record.DesignRecord`) in a few lines of
+    Markdown: the guide set's name, what it was replayed from, the degree, the steps and the
+    data; then each of ``problems`` (:func:`gnome.design_record.record_problems`). Every name
+    from the file passes through :func:`markdown_text`."""
+    name = markdown_text(record.guide_set) if record.guide_set is not None else "without a valid name"
+    replayed = f", replayed from the guide set {markdown_text(record.replayed_from)}" if record.replayed_from else ""
+    steps = len(record.steps)
+    first = (
+        f"Guide set {name}{replayed}: {steps} step{'' if steps == 1 else 's'} of degree {record.degree} "
+        f"({_DEGREE_NAMES.get(record.degree, 'degree ' + str(record.degree))}), designed on {record.n_frames} "
+        f"frames of {len(record.markers)} markers in {record.n_dims}-D."
+    )
+    if not problems:
+        return first + " Its markers are all in this run's frames."
+    return first + "\n\nIt does not fit this run's data:\n\n" + "\n".join(f"- {markdown_text(p)}" for p in problems)
 
 
 # --------------------------------------------------------------------------------------------

@@ -21,7 +21,7 @@ order the file stores them (``x``, ``y`` for 2-D data)::
 ``{"anterior": "-x"}`` says that the recording's x grows towards the back of the head, so
 the anatomical anterior coordinate is minus the recording's x. :func:`default_axes` gives
 each format's assumed convention (:data:`FORMAT_AXES`), :func:`orient` applies a mapping to
-a :class:`gnome.io.Recording`, :func:`to_anatomical` and :func:`from_anatomical` to arrays.
+a :class:`gnome.recording.Recording`, :func:`to_anatomical` and :func:`from_anatomical` to arrays.
 
 The anatomical frame is left-handed (lateral x anterior = down), so a right-handed lab frame
 maps onto it by a mirror image as well as a permutation. Nothing in the workflow rotates one
@@ -36,7 +36,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .io import FORMAT_TITLES, FORMATS, Recording, detect_format
+from .io import FORMAT_TITLES, FORMATS, detect_format
+from .recording import Recording
 
 __all__ = [
     "ANATOMICAL_AXES",
@@ -284,7 +285,7 @@ def orient(recording: Recording, axes) -> Recording:
         the config key and the recording.
     """
     if not isinstance(recording, Recording):
-        raise TypeError(f"orient: recording must be a gnome.io.Recording, got {type(recording).__name__}")
+        raise TypeError(f"orient: recording must be a gnome.recording.Recording, got {type(recording).__name__}")
     context = f"recording {recording.source!r} is {recording.n_dims}-D" if recording.source else None
     check_axes(axes, recording.n_dims, context=context)
     return replace(recording, coords=to_anatomical(recording.coords, axes))

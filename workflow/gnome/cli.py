@@ -18,12 +18,17 @@ import pandas as pd
 import yaml
 
 from . import __version__
+from .alignment import align_frames, alignment_from_frames, prepare_for_model
 from .axes import check_axes
 from .clean import clean_session
 from .config import ConfigError, cleaning_arguments, load_config, recording_paths
-from .files import load_frames, read_table, write_csv, write_text
-from .io import Recording, RecordingError, detect_format, write_c3d, write_trc
+from .files import read_table, write_csv, write_text
+from .frames import Frames
+from .io import detect_format, write_c3d, write_trc
 from .model import Model
+from .reading import read_session
+from .recording import Recording, RecordingError
+from .specs import fit_study_model
 from .starter import (
     STILL_TOLERANCE_MM,
     config_text,
@@ -32,7 +37,6 @@ from .starter import (
     recordings_entry,
     survey_session,
 )
-from .study import align_frames, alignment_from_frames, fit_study_model, prepare_for_model, read_session
 
 EXIT_OK, EXIT_DATA_ERROR, EXIT_USAGE_ERROR = 0, 1, 2
 
@@ -257,7 +261,7 @@ def _recording_paths(args, config, given):
 
 
 def _read(paths, reading, args):
-    """The session's utterances as :func:`gnome.study.read_session` reads them."""
+    """The session's utterances as :func:`gnome.reading.read_session` reads them."""
     try:
         return read_session(paths, **reading)
     except TypeError as error:
@@ -282,7 +286,7 @@ def _cleaning(args, config, reference_markers):
 
 
 def _alignment(args, config):
-    """Keyword arguments of gnome.study.align_frames: the config's alignment section, then the flags."""
+    """Keyword arguments of gnome.alignment.align_frames: the config's alignment section, then the flags."""
     arguments = {"method": "none", "reference_markers": []}
     if config is not None:
         alignment = config["alignment"]
@@ -374,8 +378,8 @@ def _fit(args):
     if len(args.inputs) == 1 and args.inputs[0].endswith(".npz"):
         if args.format or args.option or args.options or args.axes is not None:
             raise UsageError("--format, --option, --options and --axes read recordings; a frames file is read as it is")
-        frames = load_frames(args.inputs[0])
-        coords, markers = frames["coords"], frames["markers"].tolist()
+        frames = Frames.load(args.inputs[0])
+        coords, markers = frames.coords, frames.markers.tolist()
         alignment = alignment_from_frames(frames)
         max_gap = args.max_gap if args.max_gap is not None else DEFAULT_MAX_GAP
     else:

@@ -1,9 +1,23 @@
-"""Measures of the study: variance explained, marker error, the paper's claims, ground truth."""
+"""In-sample measures of the study: variance explained, marker error, noise floor, ground truth.
+
+Every measure here judges a fitted model on the frames it is given (the held-out
+ones are :mod:`gnome.heldout`, the claims :mod:`gnome.claims`).  The formulas of
+the single measures are :mod:`gnome.measures`.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+
+from .measures import (
+    coordinate_rms_error_mm,
+    noise_floor,
+    per_marker_error,
+    reconstruction_variance_explained,
+    velocity_error,
+)
+
 
 METRIC_COLUMNS = (
     "model",
@@ -45,8 +59,6 @@ def model_metrics(model, coords, *, name, utterance=None, rate_hz=None):
         taken across utterance boundaries
     rate_hz : float, optional, the frame rate for the velocity error
     """
-    from .measures import coordinate_rms_error_mm, reconstruction_variance_explained, velocity_error
-
     coords = np.asarray(coords, dtype=np.float64)
     n_frames, n_markers, n_dims = coords.shape
     X = coords.reshape(n_frames, -1)
@@ -82,94 +94,60 @@ def model_metrics(model, coords, *, name, utterance=None, rate_hz=None):
     return pd.DataFrame(rows, columns=list(METRIC_COLUMNS))
 
 
-def _value(metrics, model, components, column):
-    rows = metrics[(metrics["model"] == model) & (metrics["components"] == components)]
-    if len(rows) != 1:
-        raise ValueError(f"metrics have no single row for model {model!r} with {components} components")
-    return float(rows[column].iloc[0])
-
-
-def paper_claims(metrics, *, components=6, tolerance=0.02, relative_threshold=0.5):
-    """The paper's claims about its four models, each checked on ``metrics``.
-
-    Returns a DataFrame with one row per claim: ``claim`` (an id), ``statement``,
-    ``components``, ``numbers`` (the values behind it, as text), ``tolerance``
-    and ``holds`` (bool).  Nothing is forced: a claim that fails is reported
-    as failing.
-    """
-    needed = {"plain-linear", "guided-linear", "plain-cubic", "guided-cubic"}
-    missing = needed - set(metrics["model"])
-    if missing:
-        raise ValueError(f"claims need the four models of the study; missing: {sorted(missing)}")
-    k = components
-    ve = {m: _value(metrics, m, k, "variance_explained") for m in sorted(needed)}
-    err = {m: _value(metrics, m, k, "mean_marker_error_mm") for m in sorted(needed)}
-
-    def fmt(values, unit=""):
-        return "; ".join(f"{m} {v:.4f}{unit}" for m, v in values.items())
-
-    rows = [
-        {
-            "claim": "guided_linear_explains_least",
-            "statement": "guided linear explains the least variance of the four models",
-            "numbers": "variance explained: " + fmt(ve),
-            "tolerance": 0.0,
-            "holds": all(ve["guided-linear"] < v for m, v in ve.items() if m != "guided-linear"),
-        },
-        {
-            "claim": "plain_cubic_explains_most",
-            "statement": "plain cubic explains the most variance of the four models",
-            "numbers": "variance explained: " + fmt(ve),
-            "tolerance": 0.0,
-            "holds": all(ve["plain-cubic"] > v for m, v in ve.items() if m != "plain-cubic"),
-        },
-        {
-            "claim": "guided_cubic_explains_about_as_much_as_plain_linear",
-            "statement": "guided cubic explains about as much variance as plain linear (PCA)",
-            "numbers": f"guided-cubic {ve['guided-cubic']:.4f}; plain-linear {ve['plain-linear']:.4f}; "
-            f"difference {ve['guided-cubic'] - ve['plain-linear']:+.4f}",
-            "tolerance": tolerance,
-            "holds": abs(ve["guided-cubic"] - ve["plain-linear"]) <= tolerance,
-        },
-        {
-            "claim": "cubic_beats_linear_error_guided",
-            "statement": "guided cubic has a lower mean marker error than guided linear",
-            "numbers": f"mean marker error: guided-cubic {err['guided-cubic']:.4f} mm; "
-            f"guided-linear {err['guided-linear']:.4f} mm",
-            "tolerance": 0.0,
-            "holds": err["guided-cubic"] < err["guided-linear"],
-        },
-        {
-            "claim": "cubic_beats_linear_error_plain",
-            "statement": "plain cubic has a lower mean marker error than plain linear",
-            "numbers": f"mean marker error: plain-cubic {err['plain-cubic']:.4f} mm; "
-            f"plain-linear {err['plain-linear']:.4f} mm",
-            "tolerance": 0.0,
-            "holds": err["plain-cubic"] < err["plain-linear"],
-        },
-        {
-            "claim": "guided_cubic_lower_error_than_plain_linear",
-            "statement": "guided cubic reconstructs the markers more accurately than plain linear (PCA)",
-            "numbers": f"mean marker error: guided-cubic {err['guided-cubic']:.4f} mm; "
-            f"plain-linear {err['plain-linear']:.4f} mm",
-            "tolerance": 0.0,
-            "holds": err["guided-cubic"] < err["plain-linear"],
-        },
-    ]
-    for model in ("plain-linear", "guided-linear", "plain-cubic", "guided-cubic"):
-        shares = [_value(metrics, model, c, "relative_variance") for c in (1, 2)]
-        rows.append(
-            {
-                "claim": f"first_two_components_half_remaining_{model}",
-                "statement": f"in {model}, components 1 and 2 each explain at least half of the then remaining variance",
-                "numbers": f"relative variance: component 1 {shares[0]:.4f}; component 2 {shares[1]:.4f}",
-                "tolerance": relative_threshold,
-                "holds": min(shares) >= relative_threshold,
-            }
-        )
-    table = pd.DataFrame(rows)
-    table.insert(2, "components", [k] * 6 + [2] * 4)
+def with_shares(table):
+    """Add component_variance and relative_variance derived from cumulative variance_explained."""
+    table = table.sort_values("components").copy()
+    previous = np.concatenate([[0.0], table["variance_explained"].to_numpy()[:-1]])
+    table["component_variance"] = table["variance_explained"].to_numpy() - previous
+    table["relative_variance"] = table["component_variance"] / (1.0 - previous)
     return table
+
+
+def marker_errors(model, coords, markers):
+    """Per-marker reconstruction error of a model with all its components (see gnome.measures.per_marker_error)."""
+    coords = np.asarray(coords, dtype=np.float64)
+    X = coords.reshape(len(coords), -1)
+    reconstruction = model.inverse_transform(model.transform(X)).reshape(coords.shape)
+    return per_marker_error(coords, reconstruction, list(markers))
+
+
+# Parameters each head fit estimates, in 3-D and in 2-D (for the noise's degrees of freedom).
+FITTED_PARAMETERS = {"kabsch": 6, "weighted": 6, "umeyama": 7, "affine": 12}
+
+
+FITTED_PARAMETERS_2D = {"kabsch": 3, "weighted": 3, "umeyama": 4, "affine": 6}
+
+
+def estimate_noise(frames):
+    """The noise floor of an aligned frames file (see :func:`gnome.measures.noise_floor`).
+
+    Uses the head reference markers' residual where a rigid, similarity or
+    affine fit gave one, and the second differences of the aligned coordinates.
+    """
+    coords = frames.coords
+    method = frames.alignment_method or "kabsch"
+    residual = frames.reference_residual_mm
+    n_reference = int(frames.reference_markers.size) if frames.reference_markers is not None else 0
+    use_residual = (
+        residual is not None and method in FITTED_PARAMETERS and n_reference > 0 and np.all(np.isfinite(residual))
+    )
+    n_dims = coords.shape[2]
+    fitted = FITTED_PARAMETERS if n_dims == 3 else FITTED_PARAMETERS_2D
+    parameters = fitted.get(method, fitted["kabsch"])
+    return noise_floor(
+        residual=residual if use_residual else None,
+        n_reference_markers=n_reference if use_residual else None,
+        coords=coords,
+        utterance=frames.utterance,
+        n_dims=n_dims,
+        n_parameters=parameters,
+    )
+
+
+def noise_floor_mm(table):
+    """The floor drawn on the marker error figure: per-marker noise from the alignment, else from differences."""
+    rows = table.set_index("method")["marker_noise_mm"]
+    return float(rows.get("alignment_residual", rows.iloc[0]))
 
 
 def truth_correlations(scores, truth, articulators, *, model, component_names):
@@ -252,54 +230,3 @@ def combine_sweep(tables, combinations):
             part.insert(position, key, combination[key])
         parts.append(part)
     return pd.concat(parts, ignore_index=True)
-
-
-#: What the held-out columns of :func:`heldout_claims` hold when the session cannot be split.
-NOT_POSSIBLE = "not possible"
-
-
-def _note(table):
-    """The one note of a table (its ``note`` column, the same on every row), or ""."""
-    if "note" not in table.columns or table.empty:
-        return ""
-    notes = list(dict.fromkeys(table["note"].fillna("").astype(str)))
-    return "; ".join(note for note in notes if note)
-
-
-def heldout_claims(claims, heldout, bootstrap, *, components=6, tolerance=0.02, relative_threshold=0.5):
-    """The claims table with the held-out version of every claim and its bootstrap interval.
-
-    claims : :func:`paper_claims` on the in-sample metrics
-    heldout : per-fold held-out measures of the four models (column ``model``;
-        fold ``"pooled"`` rows are used), as :func:`gnome.validation.validate_session`
-        gives them (``heldout.csv``), optionally with ``n_folds`` and ``note``
-    bootstrap : :func:`gnome.validation.bootstrap_claims`, optionally with ``note``
-    Adds ``heldout_numbers`` and ``heldout_holds`` (the claim checked on the pooled
-    held-out measures; component shares derived from the cumulative variance
-    explained), ``heldout_note`` (how the session was split), ``margin``,
-    ``margin_p2_5``, ``margin_p97_5``, ``share_holds``, ``bootstrap_n_boot`` and
-    ``bootstrap_note``.  When the held-out table has no folds (``n_folds`` 0: a
-    session of one utterance), ``heldout_holds`` is ``"not possible"`` and
-    ``heldout_numbers`` the reason; the in-sample columns are as always.
-    """
-    from .study import with_shares
-
-    out = claims.copy()
-    note = _note(heldout)
-    no_folds = "n_folds" in heldout.columns and bool((pd.to_numeric(heldout["n_folds"]) == 0).all())
-    if no_folds:
-        out["heldout_numbers"] = note or f"{NOT_POSSIBLE}: the held-out table has no folds"
-        out["heldout_holds"] = NOT_POSSIBLE
-    else:
-        pooled = heldout[heldout["fold"].astype(str) == "pooled"]
-        table = pd.concat([with_shares(rows) for _, rows in pooled.groupby("model", sort=False)], ignore_index=True)
-        held = paper_claims(table, components=components, tolerance=tolerance, relative_threshold=relative_threshold)
-        held = held.set_index("claim")
-        out["heldout_numbers"] = out["claim"].map(held["numbers"])
-        out["heldout_holds"] = out["claim"].map(held["holds"])
-    out["heldout_note"] = note
-    intervals = bootstrap.set_index("claim")
-    for column in ("margin", "margin_p2_5", "margin_p97_5", "share_holds", "n_boot"):
-        out[f"bootstrap_{column}" if column == "n_boot" else column] = out["claim"].map(intervals[column])
-    out["bootstrap_note"] = _note(bootstrap)
-    return out

@@ -34,16 +34,16 @@ from importlib import resources
 
 import numpy as np
 
-from .animate import mesh_triangles
-from .model import Model
-from .plots import (
+from .mesh import (
     AXIS_LABELS_2D,
     AXIS_LABELS_3D,
     FRONTAL_TITLE,
     MIDSAGITTAL_TITLE,
     PROFILE_TITLE,
-    _as_triangles,
+    as_triangles,
+    model_triangles,
 )
+from .model import Model
 
 __all__ = ["DEFAULT_MAX_FRAMES", "PLAYBACK_RATE_HZ", "build_explorer", "explorer_page", "trajectories_from_frames"]
 
@@ -155,7 +155,7 @@ def explorer_page(document, *, triangles, trajectories, rate_hz=None, title=None
         The model file as read by :func:`json.load` (format ``gnome-model`` version 1); it is
         embedded unchanged.
     triangles : array_like of int, shape (n_triangles, 3)
-        The mesh over the markers, e.g. ``face_mesh(neutral[:, [0, 2]])``; may be empty.
+        The mesh over the markers, e.g. :func:`gnome.mesh.model_triangles` of the model; may be empty.
     trajectories : sequence of (str, array_like of int (n_frames,), array_like (n_frames, n_components))
         ``(utterance, frame numbers, scores)`` of each utterance the play button can animate,
         scores as :meth:`gnome.Model.transform` gives them.
@@ -181,7 +181,7 @@ def explorer_page(document, *, triangles, trajectories, rate_hz=None, title=None
     markers = document.get("markers") or [f"m{i + 1}" for i in range(n_markers)]
     if len(markers) != n_markers:
         raise ValueError(f"explorer_page: document names {len(markers)} markers for {n_markers} markers of data")
-    triangles = _as_triangles(triangles, "explorer_page", n_markers)
+    triangles = as_triangles(triangles, "explorer_page", n_markers)
     checked = _check_trajectories(trajectories, len(model.directions_))
     playback_known = rate_hz is not None
     if playback_known:
@@ -293,12 +293,13 @@ def trajectories_from_frames(model: Model, coords, utterance, frame, *, max_fram
 def build_explorer(model_path, frames, *, max_frames: int = DEFAULT_MAX_FRAMES, mesh=None) -> str:
     """The explorer page of the model file ``model_path`` with trajectories from ``frames``.
 
-    ``frames`` is a frames file as :func:`gnome.files.load_frames` reads it (the data the model
+    ``frames`` is a :class:`gnome.frames.Frames` (the data the model
     was fitted on, or other frames of its markers in its head frame); its ``rate_hz``, when it
     has one, sets the playback rate. The mesh is ``mesh`` (triangles by marker names, or a
-    triangle file, as :func:`gnome.animate.mesh_triangles` takes them) or, by default,
-    :func:`gnome.plots.face_mesh` of the neutral face (every score zero) in the frontal view,
-    or in the plane of 2-D data, as in Figure 3.
+    triangle file, as :func:`gnome.mesh.mesh_triangles` takes them) or, by default,
+    :func:`gnome.mesh.face_mesh` of the neutral face (every score zero) in the frontal view,
+    or in the plane of 2-D data: :func:`gnome.mesh.model_triangles`, as in Figure 3 and the
+    animations.
     """
     with open(model_path, encoding="utf-8") as stream:
         try:
@@ -306,16 +307,14 @@ def build_explorer(model_path, frames, *, max_frames: int = DEFAULT_MAX_FRAMES, 
         except json.JSONDecodeError as error:
             raise ValueError(f"{model_path}: not valid JSON ({error})") from None
     model = Model.from_dict(document, source=str(model_path))
-    n_markers = model.n_vars_ // model.n_dims_
-    markers = frames["markers"].tolist()
+    markers = frames.markers.tolist()
     if document.get("markers") is not None and markers != document["markers"]:
         raise ValueError(
             f"{model_path}: the model's markers {document['markers']} are not those of the frames ({markers})"
         )
-    neutral = model.inverse_transform(np.zeros((1, len(model.directions_))))[0].reshape(n_markers, model.n_dims_)
-    triangles = mesh_triangles(markers, neutral, mesh)
+    # The mesh of Figure 3 and the animations: the same markers, the same neutral face.
+    triangles = model_triangles(model, mesh, markers=markers)
     trajectories = trajectories_from_frames(
-        model, frames["coords"], frames["utterance"], frames["frame"], max_frames=max_frames
+        model, frames.coords, frames.utterance, frames.frame, max_frames=max_frames
     )
-    rate = float(frames["rate_hz"]) if "rate_hz" in frames else None
-    return explorer_page(document, triangles=triangles, trajectories=trajectories, rate_hz=rate)
+    return explorer_page(document, triangles=triangles, trajectories=trajectories, rate_hz=frames.rate_hz)

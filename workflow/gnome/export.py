@@ -1,6 +1,6 @@
 """The aligned frames and the models' scores in files MATLAB, Octave and R read without gnoME.
 
-:func:`frames_mat` turns an aligned frames file (:func:`gnome.files.load_frames`) into the bytes
+:func:`frames_mat` turns an aligned frames file (:class:`gnome.frames.Frames`) into the bytes
 of a MATLAB 5.0 MAT-file; :func:`score_table` gives the scores of its frames by a model as a
 table (utterance, frame, time_s, one column per component). Both are pure: the caller writes
 the result (atomically, with :mod:`gnome.files`).
@@ -46,17 +46,14 @@ def _cell(names):
 
 
 def _rate_hz(frames, source):
-    if "rate_hz" not in frames:
+    if frames.rate_hz is None:
         raise ValueError(f"{source}: has no rate_hz (the frame rate); it comes from cleaning's frames file")
-    rate = float(np.asarray(frames["rate_hz"]))
-    if not np.isfinite(rate) or rate <= 0:
-        raise ValueError(f"{source}: rate_hz must be a positive number of frames per second, got {rate!r}")
-    return rate
+    return frames.rate_hz
 
 
 def frame_times(frames, *, source="frames"):
     """Time of each frame from its utterance's start: ``frame / rate_hz`` seconds, shape (n_frames,)."""
-    return np.asarray(frames["frame"], dtype=np.float64) / _rate_hz(frames, source)
+    return frames.frame.astype(np.float64) / _rate_hz(frames, source)
 
 
 def frames_mat(frames, *, source="frames"):
@@ -79,33 +76,31 @@ def frames_mat(frames, *, source="frames"):
 
     Parameters
     ----------
-    frames : dict of arrays
-        An aligned frames file as :func:`gnome.files.load_frames` returns it (with
-        ``rate_hz`` and ``alignment_method``).
+    frames : gnome.frames.Frames
+        An aligned frames file (with ``rate_hz`` and ``alignment_method``).
     source : str
         How error messages name the frames (the file's path).
 
     Raises
     ------
     ValueError
-        A frames file without ``rate_hz`` or ``alignment_method``, or with a rate that is not
-        a positive number.
+        A frames file without ``rate_hz`` or ``alignment_method``.
     """
-    if "alignment_method" not in frames:
+    if frames.alignment_method is None:
         raise ValueError(f"{source}: has no alignment_method; frames.mat is made from the aligned frames file")
-    coords = np.asarray(frames["coords"], dtype=np.float64)
+    coords = frames.coords
     n_dims = coords.shape[2]
-    frame = np.asarray(frames["frame"])
+    frame = frames.frame
     variables = {
         "coords": coords,
-        "markers": _cell(np.asarray(frames["markers"]).tolist()),
+        "markers": _cell(frames.markers.tolist()),
         "axes": _cell(AXIS_NAMES[n_dims]),
-        "utterance": _cell(np.asarray(frames["utterance"]).tolist()),
+        "utterance": _cell(frames.utterance.tolist()),
         # double, not int64: MATLAB's integer arithmetic would round frame / rate_hz.
         "frame": frame.astype(np.float64).reshape(-1, 1),
         "time_s": frame_times(frames, source=source).reshape(-1, 1),
         "rate_hz": np.float64(_rate_hz(frames, source)),
-        "alignment_method": str(np.asarray(frames["alignment_method"])),
+        "alignment_method": frames.alignment_method,
     }
     stream = io.BytesIO()
     stream.write(_mat_header())
@@ -125,8 +120,8 @@ def score_table(model, frames, *, source="model", frames_source="frames"):
     ----------
     model : gnome.Model
         Fitted; when loaded from a model file its ``markers_`` must be the frames' markers.
-    frames : dict of arrays
-        As :func:`gnome.files.load_frames` returns them, with ``rate_hz``.
+    frames : gnome.frames.Frames
+        With ``rate_hz``.
     source, frames_source : str
         How error messages name the model and the frames (their files' paths).
 
@@ -136,8 +131,8 @@ def score_table(model, frames, *, source="model", frames_source="frames"):
         The model's markers are not the frames' (another run's model), a component name is
         repeated or is one of ``utterance``, ``frame``, ``time_s``, or the frames have no rate.
     """
-    coords = np.asarray(frames["coords"], dtype=np.float64)
-    markers = [str(m) for m in np.asarray(frames["markers"]).tolist()]
+    coords = frames.coords
+    markers = frames.markers.tolist()
     model_markers = getattr(model, "markers_", None)
     if model_markers is not None and [str(m) for m in model_markers] != markers:
         raise ValueError(
@@ -157,6 +152,6 @@ def score_table(model, frames, *, source="model", frames_source="frames"):
     scores = model.transform(coords.reshape(len(coords), -1))
     table = pd.DataFrame(scores, columns=names)
     table.insert(0, "time_s", times)
-    table.insert(0, "frame", np.asarray(frames["frame"], dtype=np.int64))
-    table.insert(0, "utterance", pd.array(np.asarray(frames["utterance"]).tolist(), dtype=object))
+    table.insert(0, "frame", frames.frame)
+    table.insert(0, "utterance", pd.array(frames.utterance.tolist(), dtype=object))
     return table

@@ -1,5 +1,5 @@
 """Atomic writing of the workflow's tables and arrays, reading its tables back with names as
-strings, the frames file contract, and the mesh triangle file."""
+strings, and the mesh triangle file. The frames file is :class:`gnome.frames.Frames`."""
 
 from __future__ import annotations
 
@@ -10,8 +10,6 @@ import socket
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-
-import numpy as np
 
 
 def _umask():
@@ -285,53 +283,6 @@ def write_text(text, path):
     with atomic_path(path) as temporary:
         with open(temporary, "w", encoding="utf-8", newline="") as stream:
             stream.write(text)
-
-
-FRAME_ARRAYS = ("coords", "markers", "utterance", "frame")
-
-
-def save_frames(path, *, coords, markers, utterance, frame, **extra):
-    """Write the frames file: ``coords`` (n_frames, n_markers, 3) float64 mm, ``markers``
-    (n_markers,) str, ``utterance`` (n_frames,) str, ``frame`` (n_frames,) int.
-
-    Strings are stored as fixed-width unicode so numpy loads the file without pickle.
-    Extra arrays (for example a per-frame residual) are stored beside them.
-    """
-    arrays = {
-        "coords": np.asarray(coords, dtype=np.float64),
-        "markers": np.asarray(markers, dtype=str),
-        "utterance": np.asarray(utterance, dtype=str),
-        "frame": np.asarray(frame, dtype=np.int64),
-    }
-    arrays.update({key: np.asarray(value) for key, value in extra.items()})
-    n_frames = arrays["coords"].shape[0]
-    if arrays["coords"].ndim != 3 or arrays["coords"].shape[1] != arrays["markers"].size:
-        raise ValueError(f"coords of shape {arrays['coords'].shape} do not match {arrays['markers'].size} markers")
-    for key in ("utterance", "frame"):
-        if arrays[key].shape != (n_frames,):
-            raise ValueError(f"{key} must have shape ({n_frames},), got {arrays[key].shape}")
-    # np.savez writes zip entries with a fixed timestamp, so the bytes are reproducible.
-    with atomic_path(path) as temporary:
-        with open(temporary, "wb") as stream:
-            np.savez(stream, **arrays)
-
-
-def load_frames(path):
-    """Read a frames file written by :func:`save_frames` as a dict of arrays."""
-    path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {key: data[key] for key in data.files}
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such frames file") from None
-    except (OSError, ValueError) as error:
-        raise ValueError(f"{path}: not a readable frames file ({error})") from None
-    missing = [key for key in FRAME_ARRAYS if key not in arrays]
-    if missing:
-        raise ValueError(f"{path}: frames file lacks the arrays {missing}")
-    arrays["markers"] = arrays["markers"].astype(str)
-    arrays["utterance"] = arrays["utterance"].astype(str)
-    return arrays
 
 
 def log_to(path):

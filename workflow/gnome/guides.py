@@ -151,7 +151,7 @@ def order_guides(coords, markers, candidates, *, n_components, degree=1):
     determined by the inputs.
 
     The chosen order fitted with :class:`gnome.Model` (through
-    :func:`guide_set_from_order` and :func:`gnome.study.fit_study_model`) gives
+    :func:`guide_set_from_order` and :func:`gnome.specs.fit_study_model`) gives
     the same components, so ``cumulative`` equals that model's
     ``variance_explained_``.
 
@@ -240,7 +240,7 @@ def order_guides(coords, markers, candidates, *, n_components, degree=1):
 
 
 def guide_set_from_order(order, candidates):
-    """The guide set, in the chosen order, as config ``guide_sets`` and :func:`gnome.study.fit_study_model` take it.
+    """The guide set, in the chosen order, as config ``guide_sets`` and :func:`gnome.specs.fit_study_model` take it.
 
     order : the first table of :func:`order_guides` (its ``chosen`` column, by
         ``step``), or a sequence of candidate names.

@@ -1,9 +1,13 @@
-"""Marker recordings: the :class:`Recording` container and reading and writing it.
+"""Reading and writing marker recordings in any supported format.
 
-A :class:`Recording` holds the marker trajectories of one take: coordinates in
-millimetres, ``NaN`` where a marker was not seen, 3-D (motion capture, 3-D EMA) or
-2-D (midsagittal EMA such as MOCHA-TIMIT, X-ray microbeam), and optionally labelled
-time intervals (:class:`Segment`: words, phones) that came with the file.
+The container, :class:`gnome.recording.Recording` (with its :class:`Segment` and
+:class:`RecordingError`), lives in :mod:`gnome.recording`, which the format readers
+in :mod:`gnome.formats` import; this module dispatches to those readers. Its public
+names are :data:`FORMATS`, :func:`detect_format`, :func:`read_recording` and the
+C3D and TRC readers and writers :func:`read_c3d`, :func:`write_c3d`,
+:func:`write_trc` (``read_c3d`` and ``write_trc`` are those of
+:mod:`gnome.formats.c3d` and :mod:`gnome.formats.trc`, named here because the
+workflow's scripts read and write C3D and TRC through this module).
 
 Reading. :func:`read_recording` reads any supported file; the format comes from
 the file's first bytes or its extension, or is named by ``format=``:
@@ -52,33 +56,28 @@ and the formats are described in ``docs/formats.md``.
 from __future__ import annotations
 
 import inspect
-import math
 import os
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .files import atomic_path
+from .formats.c3d import read_c3d
+from .formats.carstens import read_pos
+from .formats.mview import read_mview
+from .formats.table import read_table
+from .formats.trc import read_trc, write_trc
+from .formats.vicon_csv import read_vicon_csv
+from .recording import Recording, RecordingError, as_3d
 
 __all__ = [
     "FORMATS",
-    "Recording",
-    "RecordingError",
-    "Segment",
     "detect_format",
     "read_c3d",
     "read_recording",
     "write_c3d",
     "write_trc",
 ]
-
-#: Length conversion from the unit names files use to millimetres.
-UNIT_TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
-
-#: POINT parameters that list the labels of points that are not markers (model
-#: outputs that Vicon Nexus stores as points next to the markers).
-NON_MARKER_POINT_PARAMETERS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS")
 
 #: The formats :func:`read_recording` knows, by the names ``format=`` takes.
 FORMATS = ("c3d", "trc", "vicon-csv", "pos", "mview", "table")
@@ -103,147 +102,6 @@ VICON_SECTION_TITLES = ("Trajectories", "Devices", "Model Outputs", "Joints", "S
 #: along every axis: no marker or coil set is that small, but metres read as
 #: millimetres are (a face 0.1 m across becomes 0.1 mm).
 METRES_AS_MM_EXTENT_MM = 0.5
-
-
-class RecordingError(ValueError):
-    """A recording file or a Recording that cannot be used; the message names the file."""
-
-
-@dataclass(frozen=True)
-class Segment:
-    """A labelled time interval of a recording: a word, a phone, a sentence.
-
-    Attributes
-    ----------
-    label : str
-        What the interval is, as the file spells it (``"BIRCH"``, ``"ER1"``, ``"sp"``).
-    start_s, end_s : float
-        Start and end in seconds from the recording's first frame (frame ``i`` is at
-        ``i / rate_hz``), finite, ``start_s <= end_s``.
-    tier : str
-        The level the interval belongs to, for example ``"word"`` or ``"phone"``.
-
-    Raises
-    ------
-    RecordingError
-        If a time is not a finite number or the interval ends before it starts.
-    """
-
-    label: str
-    start_s: float
-    end_s: float
-    tier: str
-
-    def __post_init__(self) -> None:
-        try:
-            start_s, end_s = float(self.start_s), float(self.end_s)
-        except (TypeError, ValueError):
-            raise RecordingError(
-                f"segment {self.label!r}: start_s and end_s must be numbers, got {self.start_s!r}, {self.end_s!r}"
-            ) from None
-        if not (math.isfinite(start_s) and math.isfinite(end_s)):
-            raise RecordingError(f"segment {self.label!r}: times must be finite, got {start_s}, {end_s}")
-        if end_s < start_s:
-            raise RecordingError(f"segment {self.label!r}: ends at {end_s} s before it starts at {start_s} s")
-        object.__setattr__(self, "label", str(self.label))
-        object.__setattr__(self, "tier", str(self.tier))
-        object.__setattr__(self, "start_s", start_s)
-        object.__setattr__(self, "end_s", end_s)
-
-
-@dataclass(eq=False)
-class Recording:
-    """Marker trajectories of one take.
-
-    Attributes
-    ----------
-    coords : ndarray, shape (n_frames, n_markers, n_dims), float64
-        Marker positions in millimetres, ``NaN`` where a marker is missing (a sample
-        is missing as a whole: all its coordinates or none). ``n_dims`` is 3, or 2
-        for midsagittal data (x, y in the midsagittal plane).
-    markers : list of str
-        Marker labels, unique, non-empty, in the order of ``coords`` axis 1.
-    rate_hz : float
-        Frame rate in frames per second, > 0.
-    source : str or None
-        Where the recording came from (the file path for the readers).
-    segments : list of Segment
-        Labelled time intervals (words, phones) that came with the recording, in
-        the file's order; empty by default.
-
-    Raises
-    ------
-    RecordingError
-        If the shapes disagree, a label is empty or repeated, a coordinate is
-        infinite, the rate is not a positive finite number, or a segment is not a
-        :class:`Segment`.
-    """
-
-    coords: np.ndarray
-    markers: list[str]
-    rate_hz: float
-    source: str | None = None
-    segments: list[Segment] = field(default_factory=list)
-
-    def __post_init__(self) -> None:
-        where = f"recording {self.source!r}: " if self.source is not None else "recording: "
-        coords = np.asarray(self.coords, dtype=np.float64)
-        if coords.ndim != 3 or coords.shape[2] not in (2, 3):
-            raise RecordingError(
-                f"{where}coords must have shape (n_frames, n_markers, 2) (midsagittal data) or "
-                f"shape (n_frames, n_markers, 3), got {coords.shape}"
-            )
-        if np.isinf(coords).any():
-            raise RecordingError(f"{where}coords contain infinite values")
-        markers = [str(label) for label in self.markers]
-        if len(markers) != coords.shape[1]:
-            raise RecordingError(f"{where}{len(markers)} marker labels for {coords.shape[1]} markers in coords")
-        if any(label == "" for label in markers):
-            raise RecordingError(f"{where}marker labels must not be empty (labels are: {markers})")
-        repeated = sorted({label for label in markers if markers.count(label) > 1})
-        if repeated:
-            raise RecordingError(f"{where}marker labels are repeated: {', '.join(repeated)}")
-        try:
-            rate_hz = float(self.rate_hz)
-        except (TypeError, ValueError):
-            raise RecordingError(f"{where}rate_hz must be a number, got {self.rate_hz!r}") from None
-        if not np.isfinite(rate_hz) or rate_hz <= 0:
-            raise RecordingError(f"{where}rate_hz must be a positive number, got {self.rate_hz!r}")
-        segments = list(self.segments or [])
-        strangers = [segment for segment in segments if not isinstance(segment, Segment)]
-        if strangers:
-            raise RecordingError(f"{where}segments must be gnome.io.Segment objects, got {type(strangers[0]).__name__}")
-        # A sample is missing as a whole: one NaN coordinate makes the point missing.
-        # Copied only when that changes something, so a reader's array is not doubled.
-        nan = np.isnan(coords)
-        missing = nan.any(axis=2)
-        if (missing & ~nan.all(axis=2)).any():
-            coords = coords.copy()
-            coords[missing] = np.nan
-        self.coords = coords
-        self.markers = markers
-        self.rate_hz = rate_hz
-        self.segments = segments
-
-    @property
-    def n_frames(self) -> int:
-        """Number of frames, ``coords.shape[0]``."""
-        return int(self.coords.shape[0])
-
-    @property
-    def n_markers(self) -> int:
-        """Number of markers, ``coords.shape[1]``."""
-        return int(self.coords.shape[1])
-
-    @property
-    def n_dims(self) -> int:
-        """Number of coordinates per sample, ``coords.shape[2]``: 3, or 2 for midsagittal data."""
-        return int(self.coords.shape[2])
-
-    @property
-    def missing(self) -> np.ndarray:
-        """Missing samples, bool ndarray of shape (n_frames, n_markers)."""
-        return np.isnan(self.coords).any(axis=2)
 
 
 #: How messages name a file of each format.
@@ -335,28 +193,15 @@ def detect_format(path: str | os.PathLike) -> str:
 # ----------------------------------------------------------------------- reading
 
 
-def _reader(format: str):
-    if format == "c3d":
-        return read_c3d
-    if format == "trc":
-        from .formats.trc import read_trc
-
-        return read_trc
-    if format == "vicon-csv":
-        from .formats.vicon_csv import read_vicon_csv
-
-        return read_vicon_csv
-    if format == "pos":
-        from .formats.carstens import read_pos
-
-        return read_pos
-    if format == "mview":
-        from .formats.mview import read_mview
-
-        return read_mview
-    from .formats.table import read_table
-
-    return read_table
+#: The reader of each format.
+READERS = {
+    "c3d": read_c3d,
+    "trc": read_trc,
+    "vicon-csv": read_vicon_csv,
+    "pos": read_pos,
+    "mview": read_mview,
+    "table": read_table,
+}
 
 
 def _check_recording(recording: Recording, where: str, *, allow_empty_markers: bool, check_units: bool) -> None:
@@ -450,7 +295,7 @@ def read_recording(
         raise RecordingError(
             f"recording file {str(path)!r}: format {format!r} is not known (known: {', '.join(FORMATS)})"
         )
-    reader = _reader(format)
+    reader = READERS[format]
     accepted = [
         name
         for name, parameter in inspect.signature(reader).parameters.items()
@@ -468,56 +313,7 @@ def read_recording(
     return recording
 
 
-def read_c3d(path: str | os.PathLike, *, include_non_markers: bool = False) -> Recording:
-    """Read the marker trajectories of a C3D file.
-
-    The file is parsed by :mod:`gnome.formats.c3d` (integer and float storage;
-    Intel, DEC and MIPS processor formats; POINT:LABELS2... for more than 255
-    points; POINT:FRAMES or TRIAL:ACTUAL_END_FIELD for more than 65535 frames).
-    Unlike :func:`read_recording`, this does not refuse markers without data or
-    implausible units.
-
-    Parameters
-    ----------
-    path : str or path-like
-        The C3D file.
-    include_non_markers : bool, default False
-        Also return the points whose labels are listed in POINT:ANGLES,
-        POINT:FORCES, POINT:MOMENTS, POINT:POWERS or POINT:SCALARS (model outputs
-        that Vicon Nexus stores as points). Their values are returned as stored,
-        without the length-unit conversion, since they are angles, forces, ...
-
-    Returns
-    -------
-    Recording
-        ``coords`` of shape (n_frames, n_markers, 3) in mm (POINT:UNITS "m", "cm"
-        and "mm" are converted; a file without units is taken as mm), ``markers``
-        from POINT:LABELS with surrounding whitespace removed, ``rate_hz`` from
-        POINT:RATE (or the header) and ``source`` the path. A sample is missing
-        (NaN) when its residual is negative, a coordinate is NaN, or it is exactly
-        (0, 0, 0).
-
-    Raises
-    ------
-    RecordingError
-        If the file does not exist, cannot be parsed, is cut short, has no frames or
-        no markers, has repeated or missing labels, or has unknown units; the
-        message names the path.
-    """
-    from .formats.c3d import read_c3d as read
-
-    return read(path, include_non_markers=include_non_markers)
-
-
 # ----------------------------------------------------------------------- writing
-
-
-def _as_3d(recording: Recording) -> np.ndarray:
-    """Coordinates (n_frames, n_markers, 3): a 2-D recording gets z = 0."""
-    if recording.n_dims == 3:
-        return recording.coords
-    zeros = np.where(recording.missing, np.nan, 0.0)[:, :, None]
-    return np.concatenate([recording.coords, zeros], axis=2)
 
 
 def write_c3d(path: str | os.PathLike, recording: Recording) -> None:
@@ -570,7 +366,7 @@ def write_c3d(path: str | os.PathLike, recording: Recording) -> None:
         raise FileNotFoundError(f"C3D file {str(path)!r}: directory {str(directory)!r} does not exist")
 
     missing = recording.missing  # (n_frames, n_markers)
-    coords = np.where(missing[:, :, None], 0.0, _as_3d(recording))
+    coords = np.where(missing[:, :, None], 0.0, as_3d(recording))
     points = np.ones((4, recording.n_markers, recording.n_frames), dtype=np.float64)
     points[:3] = np.transpose(coords, (2, 1, 0))
     residuals = np.where(missing.T, -1.0, 0.0)[None, :, :]
@@ -589,23 +385,3 @@ def write_c3d(path: str | os.PathLike, recording: Recording) -> None:
     # The temporary name keeps ".c3d": ezc3d appends that extension otherwise.
     with atomic_path(path) as temporary:
         c3d.write(str(temporary))
-
-
-def write_trc(path: str | os.PathLike, recording: Recording) -> None:
-    """Write a Recording as a TRC file (tab-separated text, units mm).
-
-    See :func:`gnome.formats.trc.write_trc` for the layout. Coordinates are written
-    with 6 decimals (1e-6 mm), missing samples as empty cells; a 2-D recording is
-    written with z = 0 and reads back as 3-D; segments are not written. The file
-    is written atomically (temporary name, then rename).
-
-    Raises
-    ------
-    RecordingError
-        If the recording is empty or a label contains a tab or a line break.
-    FileNotFoundError
-        If the directory of ``path`` does not exist.
-    """
-    from .formats.trc import write_trc as write
-
-    write(path, recording)

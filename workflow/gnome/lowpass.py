@@ -25,7 +25,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
+import pandas as pd
+
+# scipy.signal is imported where a filter is built or run: it takes about 2 s to import (it
+# loads scipy.stats), and the checks of the cutoffs when the workflow starts need none of it.
 
 #: The key of a per-marker mapping that applies to every marker it does not name.
 DEFAULT_KEY = "default"
@@ -117,6 +120,8 @@ def check_cutoffs(cutoffs, markers, rate_hz, *, key="cleaning.lowpass_hz", where
 
 def butterworth(cutoff_hz, rate_hz, order):
     """Second-order sections of a digital Butterworth low-pass filter (:func:`scipy.signal.butter`)."""
+    from scipy.signal import butter
+
     return butter(int(order), float(cutoff_hz), btype="lowpass", fs=float(rate_hz), output="sos")
 
 
@@ -183,6 +188,8 @@ def lowpass_filter(coords, rate_hz, *, cutoffs, order=DEFAULT_ORDER, markers=Non
     problems = check_cutoffs(cutoffs, markers, rate_hz, key=key, where=where)
     if problems:
         raise ValueError("\n".join(problems))
+    from scipy.signal import sosfiltfilt
+
     padlen = pad_length(order)
     filtered = coords.copy()
     done = np.zeros(n_markers, dtype=np.int64)
@@ -209,8 +216,6 @@ def lowpass_table(markers, cutoffs, order, results):
     Columns: marker (the index), cutoff_hz (empty where not filtered), order,
     segments_filtered, segments_unfiltered, samples_unfiltered (summed over utterances).
     """
-    import pandas as pd
-
     n_markers = len(markers)
 
     def total(name):

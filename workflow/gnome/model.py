@@ -11,6 +11,13 @@ Components are found one at a time on the residual data.  For component k:
 3. that prediction is subtracted and the next component is found on what
    remains.
 
+Two engines run this procedure and give the same model to rounding: a plain
+numpy one (:mod:`gnome._numpy_engine`), the procedure as written, for inputs of
+up to NUMPY_MAX_VALUES values and guides of up to NUMPY_MAX_GUIDE_COLUMNS
+columns, and a compiled one (:mod:`gnome._engine`, numba)
+that never copies the data, above that (``solver``; the route a fit took is
+``fit_solver_``).  numba is imported only when the compiled engine runs.
+
 With ``degree=1`` and no guides the model is principal component analysis
 (the regression of the residual on a principal score is the deflation
 ``R - s d^T``).  Reference: Badin et al.'s guided PCA for articulatory
@@ -25,10 +32,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import model_file
-from ._engine import SOLVERS, check_finite as _check_finite, fit_components
+from . import _numpy_engine, model_file
+from ._contract import check_finite as _check_finite
 from .files import write_text
 from .model_file import FORMAT_NAME, FORMAT_VERSION, MAX_DEGREE, ModelFileError  # noqa: F401 (what load raises)
+
+
+#: The values of ``Model(solver=...)``: the engine a fit runs on.
+SOLVERS = ("auto", "numpy", "compiled")
+#: ``solver="auto"`` takes the numpy engine for X of up to this many values
+#: (n_frames * n_vars) and the compiled engine above it: below it the numpy engine's
+#: whole-process time (Python started, data read, model fitted) stays under the
+#: compiled engine's even with its compiled code cached (docs/engine.md).
+NUMPY_MAX_VALUES = 5_000_000
+#: ... and for guides of up to this many columns (all columns for a plain model): the
+#: numpy engine decomposes each guide's covariance in full, per component.
+NUMPY_MAX_GUIDE_COLUMNS = 512
 
 
 class Model:
@@ -46,12 +65,23 @@ class Model:
         computed; None for a plain model (every component from all columns).
     component_names : sequence of str, or None
         A name per component (``"jaw"``, ``"lips"``...); default ``"c1"``...
-    solver : {"auto", "covariance", "passes"}
-        How the data are read.  ``"covariance"`` forms the n_vars x n_vars
-        covariance once and updates it per component (fastest for up to a few
-        thousand variables); ``"passes"`` never forms it and finds plain
-        directions with a Lanczos solver on the residual operator (dense
-        meshes); ``"auto"`` takes ``"covariance"`` up to 4096 variables.
+    solver : {"auto", "numpy", "compiled"}
+        The engine that fits.  ``"numpy"`` runs the procedure as written on a
+        float64 copy of X (numpy only; about two copies of X at its peak);
+        ``"compiled"`` runs compiled loops (numba) that never copy X nor the
+        residual, and compiles them on first use (about 20 s, then cached);
+        ``"auto"`` takes ``"numpy"`` for X of up to ``NUMPY_MAX_VALUES`` values
+        whose widest guide (all columns for a plain model) has at most
+        ``NUMPY_MAX_GUIDE_COLUMNS`` columns, and ``"compiled"`` otherwise or
+        whenever ``covariance=False``.  Both give
+        the same model to rounding (tested to 1e-9 against the naive algorithm).
+    covariance : {"auto", True, False}
+        Whether the compiled engine may keep the n_vars x n_vars covariance of
+        the residual.  True: plain directions are its top eigenvectors (fastest
+        for up to a few thousand variables); False: it is never formed and plain
+        directions come from a Lanczos solver on the residual operator (dense
+        meshes); ``"auto"``: True up to 4096 variables.  The numpy engine always
+        forms each guide's covariance, so it refuses False.
 
     Attributes
     ----------
@@ -68,14 +98,30 @@ class Model:
         ``1 - |R_k|^2 / |X0|^2`` after k = 1..n_components components.
     total_variance_ : float
         ``|X0|^2 / n_frames``, the summed variance of all columns.
+    fit_solver_ : {"numpy", "compiled"} or None
+        The engine the fit ran on (``solver`` resolved); None for a model read
+        from a file, which does not record it.
+    fit_routes_ : tuple of str, one per component, or None
+        How each component's least squares was solved: ``"qr"`` (numpy engine:
+        Householder QR of the score's monomials), ``"guided"`` (compiled, guided:
+        Gram-Schmidt QR of the monomials, one pass for all components),
+        ``"covariance"`` (compiled, linear: from the covariance alone), or, for
+        the compiled engine's plain polynomial components, ``"gram"`` (the Gram
+        matrix of a Hermite basis formed in the score's pass), ``"orthonormalised"``
+        (that basis orthonormalised first, when the Gram matrix is ill-conditioned)
+        or ``"second pass"`` (a second pass over X, when even that basis is);
+        None for a model read from a file.
     """
 
-    def __init__(self, n_components=6, *, degree=1, guides=None, component_names=None, solver="auto"):
+    def __init__(
+        self, n_components=6, *, degree=1, guides=None, component_names=None, solver="auto", covariance="auto"
+    ):
         self.n_components = n_components
         self.degree = degree
         self.guides = guides
         self.component_names = component_names
         self.solver = solver
+        self.covariance = covariance
 
     # ------------------------------------------------------------------ checks
     def _check_params(self, n_vars):
@@ -124,6 +170,26 @@ class Model:
         else:
             names = [f"c{k + 1}" for k in range(self.n_components)]
         return guides, names
+
+    def _check_solver(self):
+        if not isinstance(self.solver, str) or self.solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {', '.join(map(repr, SOLVERS))}, got {self.solver!r}")
+        if not (isinstance(self.covariance, bool) or self.covariance == "auto"):
+            raise ValueError(f"covariance must be 'auto', True or False, got {self.covariance!r}")
+        if self.solver == "numpy" and self.covariance is False:
+            raise ValueError(
+                "covariance=False needs solver='compiled' (or 'auto'): the numpy engine forms each "
+                "guide's covariance, all columns' for a plain model"
+            )
+
+    def _fit_solver(self, n_frames, n_vars, guides):
+        """The engine a fit of X of this shape runs on (as scikit-learn's PCA resolves its svd_solver)."""
+        if self.solver != "auto":
+            return self.solver
+        widest = max(columns.size for columns in guides)
+        if self.covariance is False or n_frames * n_vars > NUMPY_MAX_VALUES or widest > NUMPY_MAX_GUIDE_COLUMNS:
+            return "compiled"
+        return "numpy"
 
     def _label(self, k):
         if self.component_names is not None and k < len(self.component_names):
@@ -174,13 +240,23 @@ class Model:
 
         ``X`` may be float32 or float64 and is never copied whole: the data are
         read in row blocks converted to float64 (one working buffer), see
-        :mod:`gnome._engine` for the algorithm.
+        :mod:`gnome._engine` for the algorithm.  The numpy engine (small X, see
+        ``solver``) works on one float64 copy of X instead.
         """
-        X = self._check_data(X, finite=False)
+        self._check_solver()
+        self._fit(self._check_data(X, finite=False))
+        return self
+
+    def _fit(self, X, *, shared=None, residual_after=None, residual_out=None):
+        """:meth:`fit` on checked ``X``; returns the residual after ``residual_after`` components, or None.
+
+        ``shared`` is a dict kept by several fits on the same X (:func:`fit_models`):
+        the numpy engine's :func:`~gnome._numpy_engine.centre` of X is made once, there
+        (of X itself, overwritten, when ``shared["overwrite"]``).  ``residual_out``
+        receives the residual when given.
+        """
         n_frames, n_vars = X.shape
         guides, names = self._check_params(n_vars)
-        if self.solver not in SOLVERS:
-            raise ValueError(f"solver must be one of {list(SOLVERS)}, got {self.solver!r}")
         if n_frames < self.degree + 2:
             raise ValueError(
                 f"X has {n_frames} frames, but a degree-{self.degree} regression needs at least "
@@ -192,14 +268,30 @@ class Model:
                 f"n_components={self.n_components} is larger than possible for X of shape "
                 f"{X.shape} (at most {limit})"
             )
-        fitted = fit_components(
-            X,
+        solver = self._fit_solver(n_frames, n_vars, guides)
+        arguments = dict(
             guides=None if self.guides is None else guides,
             n_components=self.n_components,
             degree=int(self.degree),
-            solver=self.solver,
             label=self._label,
         )
+        if solver == "numpy":
+            centred = None
+            if shared is not None:
+                if "centred" not in shared:
+                    shared["centred"] = _numpy_engine.centre(X, overwrite=shared.get("overwrite", False))
+                centred = shared["centred"]
+            fitted = _numpy_engine.fit_components(
+                X, centred=centred, residual_after=residual_after, residual_out=residual_out, **arguments
+            )
+        else:
+            # Imported here, not with this module: it loads scipy's sparse solvers, and numba
+            # when its loops first run, which a numpy fit never needs.
+            from . import _engine
+
+            fitted = _engine.fit_components(X, covariance=self.covariance, **arguments)
+        self.fit_solver_ = solver
+        self.fit_routes_ = fitted.routes
         self.degree_ = int(self.degree)
         self.guide_columns_ = guides
         self.component_names_ = names
@@ -214,7 +306,13 @@ class Model:
         self.n_vars_ = n_vars
         self.total_variance_ = fitted.total / n_frames
         self.variance_explained_ = 1.0 - fitted.remaining / fitted.total
-        return self
+        if residual_after is None or fitted.residual is not None:
+            return fitted.residual
+        residual = X - self.inverse_transform(self.transform(X)[:, :residual_after])
+        if residual_out is None:
+            return residual
+        residual_out[...] = residual
+        return residual_out
 
     # ------------------------------------------------------------------ use
     def transform(self, X):
@@ -351,6 +449,7 @@ class Model:
         )
         model.guide_columns_, model.component_names_ = model._check_params(mean.size)
         model.degree_ = model.degree
+        model.fit_solver_ = model.fit_routes_ = None
         model.mean_ = mean
         model.directions_ = [c["direction"] for c in components]
         model.coefficients_ = [c["coefficients"] for c in components]
@@ -377,6 +476,63 @@ class Model:
         """
         document = model_file.read(path, max_bytes=max_bytes)
         return cls.from_dict(document, source=str(path))
+
+
+def fit_models(models, X, *, residual_components=None, out=None, overwrite_x=False):
+    """Fit each of ``models`` (unfitted :class:`Model` instances) on the same ``X``, shape (n_frames, n_vars).
+
+    Each model ends as ``model.fit(X)`` leaves it, to the byte; the numpy engine
+    centres X once for all of them (and forms the cross products of all columns
+    once for the plain ones), with BLAS on one thread for the whole batch.
+
+    residual_components : None, or k: also return, per model, the in-sample
+        residual ``X - inverse_transform(transform(X)[:, :k])``, shape (n_frames,
+        n_vars), which the numpy engine has at hand from the fit (to rounding).
+    out : None, or one float64 C-ordered array of that shape per model, to write
+        the residuals into (buffers reused from one call to the next).
+    overwrite_x : the numpy engine may centre X in place (float64, C-ordered X is
+        then overwritten) instead of copying it, when every model takes that engine.
+
+    Returns the list of residuals (None without ``residual_components``).  A model
+    that cannot be fitted raises its :meth:`Model.fit` error; the models before it
+    stay fitted.
+    """
+    models = list(models)
+    for model in models:
+        model._check_solver()
+    X = Model._check_data(X, finite=False)
+    if residual_components is not None and (
+        isinstance(residual_components, bool)
+        or not isinstance(residual_components, (int, np.integer))
+        or not 1 <= residual_components <= min(model.n_components for model in models)
+    ):
+        raise ValueError(
+            f"residual_components must be an integer from 1 to the models' fewest components, "
+            f"got {residual_components!r}"
+        )
+    if out is not None:
+        out = list(out)
+        if residual_components is None or len(out) != len(models):
+            raise ValueError(f"out must give one array per model ({len(models)}) with residual_components")
+        for array in out:
+            if array.shape != X.shape or array.dtype != np.float64 or not array.flags.c_contiguous:
+                raise ValueError(
+                    f"out: each array must be float64, C-ordered, of shape {X.shape}, got {array.dtype} {array.shape}"
+                )
+    else:
+        out = [None] * len(models)
+    shared = {}
+    if overwrite_x:
+        n_frames, n_vars = X.shape
+        solvers = {model._fit_solver(n_frames, n_vars, model._check_params(n_vars)[0]) for model in models}
+        shared["overwrite"] = solvers == {"numpy"}
+    residuals = []
+    with _numpy_engine.one_blas_thread():
+        for model, residual_out in zip(models, out):
+            residuals.append(
+                model._fit(X, shared=shared, residual_after=residual_components, residual_out=residual_out)
+            )
+    return residuals if residual_components is not None else None
 
 
 #: Guide axis letters by number of dimensions, in column order: the anatomical directions

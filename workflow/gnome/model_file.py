@@ -14,7 +14,9 @@ axes, one degree for all components...) cannot be said in JSON Schema and are
 checked here after it.  The format is described in ``docs/model-file.md``.
 
 This module imports nothing else of the package, so any part of it can raise or
-catch :class:`ModelFileError`.
+catch :class:`ModelFileError`.  It stays one module of some 700 lines because the
+rules between fields are one list read top to bottom against docs/model-file.md;
+split, a reviewer would have to piece the format together from several files.
 """
 
 from __future__ import annotations

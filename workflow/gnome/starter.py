@@ -29,10 +29,10 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from .alignment import align_frames
 from .clean import clean_session
 from .guides import suggest_guides, suggestion_to_yaml
 from .io import FORMAT_TITLES
-from .study import align_frames
 
 #: Skin markers on the skull (temples, forehead, nose root) keep their distances to within
 #: a few tenths of a mm RMS: optical marker noise (0.1-0.3 mm per coordinate) or an EMA
@@ -207,10 +207,10 @@ def _names(markers):
 def survey_session(recordings, *, cleaning, alignment=None):
     """Survey a session's recordings for a starter config.
 
-    recordings : dict of utterance name -> Recording, as :func:`gnome.study.read_session` gives
+    recordings : dict of utterance name -> Recording, as :func:`gnome.reading.read_session` gives
     cleaning : keyword arguments of :func:`gnome.clean.clean_session` (the config's cleaning
         section); the markers without data are added to its ``drop_markers``
-    alignment : keyword arguments of :func:`gnome.study.align_frames` other than the method
+    alignment : keyword arguments of :func:`gnome.alignment.align_frames` other than the method
         and reference markers (reference, thresholds), or None for its defaults
 
     Returns a :class:`Survey`.

@@ -13,9 +13,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from .files import read_table
+from .frames import Frames
 
 #: The files of ``results/`` the summary reads, relative to it.
 SUMMARY_INPUTS = (
@@ -61,8 +60,7 @@ def session_line(results, *, files=None):
             parts.append(f"{kept} of {_plural(total, kind)} kept")
     for frames_file in (results / "aligned" / "frames.npz", results / "clean" / "frames.npz"):
         if frames_file.is_file():
-            with np.load(frames_file, allow_pickle=False) as frames:
-                parts.append(_plural(int(frames["frame"].shape[0]), "frame"))
+            parts.append(_plural(Frames.load(frames_file).n_frames, "frame"))
             break
     return [f"session: {', '.join(parts)}"] if parts else []
 

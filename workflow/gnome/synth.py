@@ -31,11 +31,24 @@ through ``CONDYLE_AXIS_POINT``) followed by the translation
 chin, jaw line, lower lip and under-chin, < 1 for mouth corners and lower cheeks).
 Jaw-borne points thus move on arcs, not lines.
 
+Speakers
+--------
+:data:`SPEAKERS` names two. ``"easy"`` is the articulatory model alone plus white marker
+noise (the simulator's data before speakers were named, number for number).
+``"calibrated"`` is shaped like the paper's data (docs/simulated-speaker.md): its
+articulators other than jaw opening reach further from rest, and the face carries
+soft-tissue motion that no articulator explains (:class:`SkinMotion`) and slow jitter of
+each marker on the skin. The truth table holds the articulators only; the skin motion and
+jitter are, like the noise, what a model of the articulators cannot explain.
+
 Randomness
 ----------
 Every utterance has its own random streams, derived from
 ``numpy.random.SeedSequence(seed, spawn_key=(zlib.crc32(utterance_id),))``, so an
 utterance's data do not depend on which other utterances are simulated.
+
+The module runs past 600 lines because the face model, the speakers and the corpus are one
+simulation whose tables (markers, targets, gaps) are read side by side.
 """
 
 from __future__ import annotations
@@ -52,7 +65,8 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.transform import Rotation
 
 from .files import write_text
-from .io import Recording, write_c3d
+from .io import write_c3d
+from .recording import Recording
 
 __all__ = [
     "ARTICULATORS",
@@ -68,6 +82,9 @@ __all__ = [
     "RELIABLE_CONSONANTS",
     "RELIABLE_VOWELS",
     "REST_POSE",
+    "SPEAKERS",
+    "SkinMotion",
+    "Speaker",
     "VOWELS",
     "articulate",
     "articulator_variance",
@@ -435,6 +452,145 @@ def articulator_variance(truth: pd.DataFrame, *, utterances: Iterable[str] | Non
     return pd.Series(variance, name="variance_mm2")
 
 
+# --------------------------------------------------------------------- speakers
+
+
+@dataclass(frozen=True, eq=False)
+class SkinMotion:
+    """Soft-tissue motion of the face that no articulator explains.
+
+    A random displacement field over the face that takes a new shape every ``hold_s`` seconds
+    (drawn uniformly in that range) and that the markers follow smoothly (a Gaussian kernel
+    of sd ``smoothing_s``). Each shape is a draw of a Gaussian process over the neutral face:
+    two markers a distance ``d`` apart move alike with correlation
+    ``exp(-d**2 / (2 * correlation_mm**2))``, and marker ``m`` moves along axis ``a`` with sd
+    ``amplitude_mm[a] * mobility[m]``. Markers over bone (temples, nose root) have a low
+    mobility, the lips and lower cheeks 1; the head reference markers' small share is the
+    skin sliding that leaves a residual after head alignment.
+
+    Attributes
+    ----------
+    amplitude_mm : tuple of 3 floats, sd along x, y, z of a marker of mobility 1 (mm)
+    correlation_mm : float, distance over which markers move alike (mm)
+    hold_s : tuple (low, high), how long a shape holds (s)
+    smoothing_s : float, sd of the Gaussian kernel of the transitions (s)
+    mobility : mapping of marker -> share of the amplitude (0 ... 1), every marker
+    """
+
+    amplitude_mm: tuple[float, float, float]
+    correlation_mm: float
+    hold_s: tuple[float, float]
+    smoothing_s: float
+    mobility: dict[str, float]
+
+    def factor(self) -> np.ndarray:
+        """``F`` of shape (n_markers, n_markers) with ``F @ F.T`` the markers' covariance for one axis
+        at unit amplitude (mobility times the correlation by distance)."""
+        mobility = np.array([self.mobility[label] for label in MARKERS])
+        distance = np.linalg.norm(_NEUTRAL[:, None, :] - _NEUTRAL[None, :, :], axis=2)
+        covariance = np.outer(mobility, mobility) * np.exp(-(distance**2) / (2.0 * self.correlation_mm**2))
+        eigenvalues, eigenvectors = np.linalg.eigh(covariance)
+        # the kernel matrix is positive semi-definite; clip rounding below zero
+        return eigenvectors * np.sqrt(np.clip(eigenvalues, 0.0, None))
+
+
+@dataclass(frozen=True, eq=False)
+class Speaker:
+    """How one simulated speaker differs from the articulatory model alone.
+
+    Attributes
+    ----------
+    name : str, the key in :data:`SPEAKERS` (config ``simulation.speaker``)
+    description : str, one sentence
+    articulator_range : mapping of articulator -> factor; each segment target of that
+        articulator lies that many times as far from :data:`REST_POSE` (before the targets
+        are clipped to their physiological limits); absent articulators keep their range
+    skin : SkinMotion or None, soft-tissue motion the articulators do not explain
+    wobble_mm : float, sd of each marker's own slow jitter on the skin, per coordinate (mm):
+        marker noise correlated in time, independent between markers
+    wobble_smoothing_s : float, sd of the Gaussian kernel that makes the jitter slow (s)
+    """
+
+    name: str
+    description: str
+    articulator_range: dict[str, float] = field(default_factory=dict)
+    skin: SkinMotion | None = None
+    wobble_mm: float = 0.0
+    wobble_smoothing_s: float = 0.0
+
+
+#: Share of the skin motion each marker takes: little over bone, most around the mouth.
+_SKIN_MOBILITY = {
+    "RTMP": 0.1, "LTMP": 0.1, "FHC": 0.15, "NSR": 0.05, "RFH": 0.3, "LFH": 0.3,
+    "NTIP": 0.3, "RNOS": 0.5, "LNOS": 0.5, "RCHK": 0.6, "LCHK": 0.6, "RCHL": 1.0, "LCHL": 1.0,
+    "ULC": 1.0, "ULR": 1.0, "ULL": 1.0, "LLC": 1.0, "LLR": 1.0, "LLL": 1.0, "RMC": 1.0, "LMC": 1.0,
+    "CHN": 0.7, "RCHN": 0.7, "LCHN": 0.7, "RJAW": 0.5, "LJAW": 0.5, "RJWA": 0.4, "LJWA": 0.4,
+    "SUB1": 0.8, "SUB2": 0.8,
+}  # fmt: skip
+
+#: The simulated speakers, by name.
+SPEAKERS: dict[str, Speaker] = {
+    "easy": Speaker(
+        name="easy",
+        description=(
+            "The articulatory model alone, plus white marker noise: seven articulators explain "
+            "nearly all the variance (plain PCA reaches 99 % at six components)."
+        ),
+    ),
+    "calibrated": Speaker(
+        name="calibrated",
+        description=(
+            "Shaped like the paper's data (plain PCA's share of the remaining variance per "
+            "component near Figure 6's 60, 60, 34, 25, 25, 25 %): wider articulator ranges (all "
+            "but jaw opening), soft-tissue motion no articulator explains and slow marker jitter."
+        ),
+        articulator_range={
+            "lip_round": 1.25,
+            "jaw_protrusion": 1.4,
+            "tongue_root": 1.8,
+            "lip_aperture": 1.8,
+            "jaw_shift": 1.8,
+            "lip_raise": 1.8,
+        },
+        skin=SkinMotion(
+            amplitude_mm=(0.9, 0.75, 1.2),
+            correlation_mm=25.0,
+            hold_s=(0.15, 0.35),
+            smoothing_s=0.05,
+            mobility=_SKIN_MOBILITY,
+        ),
+        wobble_mm=0.1,
+        wobble_smoothing_s=0.03,
+    ),
+}
+
+
+def _skin_displacement(n_frames: int, rate_hz: float, skin: SkinMotion, skin_rng) -> np.ndarray:
+    """Face-frame displacement by the skin motion, shape (n_frames, n_markers, 3), mm."""
+    holds = []
+    while sum(holds) < n_frames:
+        holds.append(max(1, int(round(skin_rng.uniform(*skin.hold_s) * rate_hz))))
+    draws = skin_rng.normal(0.0, 1.0, size=(len(holds), len(MARKERS), 3))
+    shapes = np.einsum("mj,sja->sma", skin.factor(), draws) * np.asarray(skin.amplitude_mm)
+    targets = np.repeat(shapes, holds, axis=0)[:n_frames]
+    return gaussian_filter1d(targets, sigma=skin.smoothing_s * rate_hz, axis=0, mode="nearest")
+
+
+def _wobble(n_frames: int, rate_hz: float, sd_mm: float, smoothing_s: float, wobble_rng) -> np.ndarray:
+    """Slow independent jitter of every marker coordinate, shape (n_frames, n_markers, 3), mm."""
+    sigma = smoothing_s * rate_hz
+    if sigma == 0:
+        return wobble_rng.normal(0.0, sd_mm, size=(n_frames, len(MARKERS), 3))
+    pad = int(np.ceil(4 * sigma))
+    white = wobble_rng.normal(0.0, 1.0, size=(n_frames + 2 * pad, len(MARKERS), 3))
+    slow = gaussian_filter1d(white, sigma=sigma, axis=0, mode="nearest")[pad : pad + n_frames]
+    # the kernel's energy sets the filtered sd; dividing by it keeps the jitter's sd at sd_mm
+    impulse = np.zeros(2 * pad + 1)
+    impulse[pad] = 1.0
+    energy = float(np.sum(gaussian_filter1d(impulse, sigma=sigma, mode="constant") ** 2))
+    return slow / np.sqrt(energy) * sd_mm
+
+
 # ---------------------------------------------------------------------- corpus
 
 
@@ -516,13 +672,23 @@ def _check_arguments(seed, vowels, consonants, reliable_vowels, reliable_consona
 
 
 def _utterance_streams(seed: int, utterance: str) -> list[np.random.Generator]:
-    """Independent generators (timing, targets, head, noise, gaps) of one utterance."""
+    """Independent generators (timing, targets, head, noise, gaps, skin, wobble) of one utterance.
+
+    Spawned children are numbered, so the first five streams are the same whether or not the
+    speaker uses the last two (the easy speaker's data predate them).
+    """
     root = np.random.SeedSequence(seed, spawn_key=(zlib.crc32(utterance.encode("utf-8")),))
-    return [np.random.default_rng(child) for child in root.spawn(5)]
+    return [np.random.default_rng(child) for child in root.spawn(7)]
 
 
-def _articulator_trajectories(vowel: str, consonant: str, rate_hz: float, timing_rng, target_rng):
-    """Smoothed articulator trajectories, shape (n_frames, 7), of one VCV."""
+def _articulator_trajectories(
+    vowel: str, consonant: str, rate_hz: float, timing_rng, target_rng, range_scale=None
+):
+    """Smoothed articulator trajectories, shape (n_frames, 7), of one VCV.
+
+    ``range_scale`` (articulator -> factor, optional) moves every segment target that many
+    times as far from :data:`REST_POSE` before the targets are clipped to their limits.
+    """
     durations_s = [timing_rng.uniform(low, high) for low, high in _DURATIONS_S]
     durations_s[2] += _CONSONANT_EXTRA_S[consonant]
     frames = [max(1, int(round(seconds * rate_hz))) for seconds in durations_s]
@@ -551,6 +717,10 @@ def _articulator_trajectories(vowel: str, consonant: str, rate_hz: float, timing
             rest + rest_sd_factor * token[4],
         ]
     )
+    if range_scale:
+        for k, name in enumerate(ARTICULATORS):
+            if name in range_scale:
+                segments[:, k] = rest[k] + range_scale[name] * (segments[:, k] - rest[k])
     for k, name in enumerate(ARTICULATORS):
         segments[:, k] = np.clip(segments[:, k], *_TARGET_LIMITS[name])
     targets = np.repeat(segments, frames, axis=0)  # (n_frames, 7), piecewise constant
@@ -627,6 +797,7 @@ def simulate_corpus(
     reliable_consonants: Sequence[str] = RELIABLE_CONSONANTS,
     rate_hz: float = 100.0,
     noise_mm: float = 0.15,
+    speaker: str = "easy",
 ) -> Corpus:
     """Simulate a motion-capture session of VCV utterances with known articulators.
 
@@ -647,6 +818,10 @@ def simulate_corpus(
         frames.
     noise_mm : float, default 0.15
         Standard deviation of the Gaussian noise on every coordinate (mm).
+    speaker : str, default "easy"
+        A key of :data:`SPEAKERS`: ``"easy"``, the articulatory model plus white noise, or
+        ``"calibrated"``, shaped like the paper's data (wider articulator ranges, and soft-tissue
+        motion and slow marker jitter that the truth table does not hold).
 
     Returns
     -------
@@ -658,11 +833,14 @@ def simulate_corpus(
     ------
     ValueError
         On an unknown, repeated or misplaced label, a negative noise, a non-positive
-        rate or a negative seed, before any work.
+        rate, a negative seed or an unknown speaker, before any work.
     """
     seed, vowels, consonants, reliable_vowels, reliable_consonants, rate_hz, noise_mm = _check_arguments(
         seed, vowels, consonants, reliable_vowels, reliable_consonants, rate_hz, noise_mm
     )
+    if not isinstance(speaker, str) or speaker not in SPEAKERS:
+        raise ValueError(f"speaker must be one of {', '.join(sorted(SPEAKERS))}, got {speaker!r}")
+    profile = SPEAKERS[speaker]
     recordings: dict[str, Recording] = {}
     tables: list[pd.DataFrame] = []
     reliable_ids: list[str] = []
@@ -671,11 +849,19 @@ def simulate_corpus(
         for consonant in consonants:
             utterance = f"{vowel}-{consonant}-{vowel}"
             reliable = vowel in reliable_vowels and consonant in reliable_consonants
-            timing_rng, target_rng, head_rng, noise_rng, gap_rng = _utterance_streams(seed, utterance)
-            values = _articulator_trajectories(vowel, consonant, rate_hz, timing_rng, target_rng)
+            timing_rng, target_rng, head_rng, noise_rng, gap_rng, skin_rng, wobble_rng = _utterance_streams(
+                seed, utterance
+            )
+            values = _articulator_trajectories(
+                vowel, consonant, rate_hz, timing_rng, target_rng, profile.articulator_range
+            )
             n_frames = len(values)
             pose = _head_pose(n_frames, rate_hz, head_rng)
             face = articulate(values)  # (n_frames, 30, 3)
+            if profile.skin is not None:
+                face += _skin_displacement(n_frames, rate_hz, profile.skin, skin_rng)
+            if profile.wobble_mm > 0:
+                face += _wobble(n_frames, rate_hz, profile.wobble_mm, profile.wobble_smoothing_s, wobble_rng)
             rotation = Rotation.from_euler("xyz", pose[:, :3], degrees=True).as_matrix()
             lab = np.einsum("fij,fmj->fmi", rotation, face) + (origin + pose[:, 3:])[:, None, :]
             lab += noise_rng.normal(0.0, 1.0, size=lab.shape) * noise_mm
@@ -684,7 +870,9 @@ def simulate_corpus(
                 coords=lab,
                 markers=list(MARKERS),
                 rate_hz=rate_hz,
-                source=f"gnome.synth seed={seed} {utterance}",
+                source=f"gnome.synth seed={seed} {utterance}"
+                if speaker == "easy"
+                else f"gnome.synth speaker={speaker} seed={seed} {utterance}",
             )
             table = pd.DataFrame(np.column_stack([values, pose]), columns=[*ARTICULATORS, *HEAD_POSE_COLUMNS])
             table.insert(0, "frame", np.arange(n_frames))

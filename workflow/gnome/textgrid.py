@@ -21,7 +21,7 @@ from pathlib import Path
 from praatio.utilities import errors as praatio_errors
 from praatio.utilities import textgrid_io
 
-from .io import Segment
+from .recording import Segment
 
 #: The placeholders a TextGrid pattern may hold.
 PLACEHOLDERS = ("stem", "dir")
@@ -119,7 +119,7 @@ def textgrid_segments(path, tier, *, duration_s=None, recording=None):
 
     Returns
     -------
-    list of gnome.io.Segment (label stripped of surrounding blanks, tier ``tier``),
+    list of gnome.recording.Segment (label stripped of surrounding blanks, tier ``tier``),
     in file order; intervals with an empty or blank label are left out.
 
     Raises

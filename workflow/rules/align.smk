@@ -25,7 +25,7 @@ rule align_heads:
         "results/benchmarks/align_heads.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=10,
     params:
         alignment=config["alignment"],
@@ -48,7 +48,7 @@ rule plot_alignment_residual:
         "results/logs/plot_alignment_residual.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     params:
         threshold_mm=config["alignment"]["residual_threshold_mm"],
@@ -71,7 +71,7 @@ rule plot_marker_layout:
         "results/logs/plot_marker_layout.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     params:
         reference_markers=config["alignment"]["reference_markers"],

@@ -1,29 +1,30 @@
 # Every component of every model moved from its minimum to its maximum training score and
 # back: as a GIF, and as C3D and TRC recordings that play in Mokka, Blender or Vicon tools.
+# One job per model draws all its components: a job is mostly the start of Python and
+# matplotlib, so one per component would spend most of its time starting.
 
 
 localrules:
-    animate_component,
+    animate_model,
 
 
-rule animate_component:
+rule animate_model:
     input:
         unpack(mesh_input),
         model="results/models/{model}.json",
-        library=library("../scripts/animate_component.py"),
+        library=library("../scripts/animate_model.py"),
     output:
-        gif="results/animations/{model}/{component}.gif",
-        c3d="results/animations/{model}/{component}.c3d",
-        trc="results/animations/{model}/{component}.trc",
+        # {component}.gif, .c3d and .trc for each component, named by gnome.animate.component_slug.
+        folder=directory("results/animations/{model}"),
     log:
-        "results/logs/animate_component/{model}/{component}.log",
-    wildcard_constraints:
-        component="[0-9]+(-[a-z0-9]+)*",
+        "results/logs/animate_model/{model}.log",
+    benchmark:
+        "results/benchmarks/animate_model/{model}.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     params:
         mesh_triangles=config["figures"]["mesh_triangles"],
     script:
-        "../scripts/animate_component.py"
+        "../scripts/animate_model.py"

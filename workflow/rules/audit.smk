@@ -36,7 +36,7 @@ rule audit_study:
         notebook="results/logs/audit_study/audit.ipynb",
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=input_memory(floor_mb=2000, copies=16),
         runtime=10,
     params:
         reference_markers=config["alignment"]["reference_markers"],
@@ -60,7 +60,7 @@ rule render_audit:
         "results/logs/render_audit.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     script:
         "../scripts/render_audit.py"

@@ -31,7 +31,7 @@ rule clean_recordings:
         "results/benchmarks/clean_recordings.tsv"
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=recording_memory(floor_mb=2000, work_copies=4),
         runtime=30,
     params:
         reading=reading_options(),
@@ -57,7 +57,7 @@ rule plot_availability:
         "results/logs/plot_availability.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     script:
         "../scripts/plot_availability.py"

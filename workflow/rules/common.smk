@@ -9,7 +9,6 @@ import pandas as pd
 from snakemake.exceptions import WorkflowError
 
 from gnome._imports import ImportWalkError, input_path, reached_files
-from gnome.animate import component_slug
 from gnome.config import (
     check_recordings,
     RECORDINGS_COLUMNS,
@@ -20,7 +19,8 @@ from gnome.config import (
     textgrid_files,
 )
 from gnome.files import read_table
-from gnome.study import read_session
+from gnome.reading import read_session
+from gnome.resources import input_memory, recording_memory
 from gnome.synth import MARKERS, utterance_ids
 
 # OpenBLAS picks its kernels per CPU, and they round differently: every job uses the same
@@ -138,6 +138,7 @@ def final_outputs():
     outputs += animation_files()
     outputs += audit_files()
     outputs += expand("results/explorer/{model}.html", model=MODELS)
+    outputs.append("results/designer/index.html")
     outputs.append("results/aligned/frames.mat")
     outputs += expand("results/scores/{model}.csv", model=MODELS)
     return outputs
@@ -368,22 +369,9 @@ def hand_made_order():
 
 
 # ------------------------------------------------------------ animations and the audit
-def component_names(model):
-    """The component names a model will have: its guide set's, or c1, c2, ... for a plain model."""
-    guides = guide_set(model)
-    if guides is None:
-        return [f"c{k + 1}" for k in range(config["n_components"])]
-    return [component["name"] for component in guides[: config["n_components"]]]
-
-
 def animation_files():
-    """GIF, C3D and TRC of every component of every model."""
-    return [
-        f"results/animations/{model}/{component_slug(k, name)}.{extension}"
-        for model in MODELS
-        for k, name in enumerate(component_names(model))
-        for extension in ("gif", "c3d", "trc")
-    ]
+    """The folder of each model's animations: GIF, C3D and TRC of every component (animate_model)."""
+    return [f"results/animations/{model}" for model in MODELS]
 
 
 def config_files():
@@ -399,7 +387,8 @@ def config_files():
 
 
 def audit_inputs(wildcards):
-    """What the audit notebook reads: the recordings, the configuration, each stage's tables."""
+    """What the audit notebook reads: the recordings, the configuration, each stage's tables, and the
+    design records named in audit.design_records."""
     inputs = {
         "recordings": recording_files(),
         "configfiles": config_files(),
@@ -419,6 +408,8 @@ def audit_inputs(wildcards):
     if truth_file() is not None:
         inputs["truth"] = truth_file()
         inputs["ground_truth"] = "results/evaluation/ground_truth.csv"
+    if config["audit"]["design_records"]:
+        inputs["design_records"] = config["audit"]["design_records"]
     return inputs
 
 

@@ -16,7 +16,7 @@ rule simulate_corpus:
         "results/benchmarks/simulate_corpus.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=10,
     params:
         simulation=config["simulation"],

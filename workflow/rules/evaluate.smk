@@ -1,5 +1,5 @@
 # Measures of every model, the paper's claims, and the ground truth of a simulation.
-from gnome.validation import check_scheme_names
+from gnome.folds import check_scheme_names
 
 # A fold scheme that the utterance names cannot support stops the workflow here, not after
 # cleaning (only leave-one-vowel-out asks something of the names).
@@ -31,7 +31,7 @@ rule evaluate_models:
         "results/benchmarks/evaluate_models.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=10,
     params:
         models=MODELS,
@@ -53,7 +53,7 @@ rule estimate_noise_floor:
         "results/logs/estimate_noise_floor.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=10,
     script:
         "../scripts/estimate_noise_floor.py"
@@ -77,7 +77,7 @@ rule validate_models:
         "results/benchmarks/validate_models.tsv"
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=input_memory(floor_mb=2000, copies=16),
         runtime=60,
     params:
         models=study_model_settings(),
@@ -107,7 +107,7 @@ rule check_claims:
         "results/logs/check_claims.log",
     threads: 1
     resources:
-        mem_mb=500,
+        mem_mb=input_memory(floor_mb=500, copies=16),
         runtime=5,
     params:
         components=config["claims"]["components"],
@@ -133,7 +133,7 @@ rule compare_ground_truth:
         "results/logs/compare_ground_truth.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=10,
     params:
         models=MODELS,

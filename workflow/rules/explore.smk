@@ -23,7 +23,7 @@ rule build_explorer:
         "results/logs/build_explorer/{model}.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=10,
     params:
         max_frames=DEFAULT_MAX_FRAMES,

@@ -16,7 +16,7 @@ rule export_frames:
         "results/logs/export_frames.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     script:
         "../scripts/export_frames.py"
@@ -33,7 +33,7 @@ rule export_scores:
         "results/logs/export_scores/{model}.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     script:
         "../scripts/export_scores.py"

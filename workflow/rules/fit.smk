@@ -14,7 +14,7 @@ rule fit_model:
         "results/benchmarks/fit_model/{model}.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=15,
     params:
         degree=model_degree,

@@ -19,7 +19,7 @@ rule order_guides:
         "results/logs/order_guides.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=15,
     params:
         candidates=config["guide_candidates"],
@@ -44,7 +44,7 @@ rule suggest_guides:
         "results/logs/suggest_guides.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=10,
     params:
         n_groups=config["n_components"],

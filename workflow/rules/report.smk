@@ -30,7 +30,7 @@ rule plot_extremes:
         "results/logs/plot_extremes/{model}.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     params:
         components=config["figures"]["extreme_components"],
@@ -54,7 +54,7 @@ rule plot_variance_explained:
         "results/logs/plot_variance_explained.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     script:
         "../scripts/plot_variance_explained.py"
@@ -75,7 +75,7 @@ rule plot_component_variance:
         "results/logs/plot_component_variance.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     params:
         components=fig5_components(),
@@ -98,7 +98,7 @@ rule plot_relative_variance:
         "results/logs/plot_relative_variance.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     script:
         "../scripts/plot_relative_variance.py"
@@ -120,7 +120,7 @@ rule plot_marker_error:
         "results/logs/plot_marker_error.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     script:
         "../scripts/plot_marker_error.py"
@@ -144,7 +144,7 @@ rule plot_marker_error_map:
         "results/logs/plot_marker_error_map/{model}.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     script:
         "../scripts/plot_marker_error_map.py"

@@ -23,7 +23,7 @@ rule check_session:
         "results/logs/check_session.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=recording_memory(floor_mb=1000, work_copies=1),
         runtime=10,
     params:
         reading=reading_options(),

@@ -21,7 +21,7 @@ rule align_heads_sweep:
         "results/logs/align_heads_sweep/{alignment}.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=10,
     params:
         alignment=sweep_alignment,
@@ -42,7 +42,7 @@ rule evaluate_sweep_model:
         "results/benchmarks/evaluate_sweep_model/{alignment}/{guide_set}/degree{degree}.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=15,
     params:
         guide_set=sweep_guide_set,
@@ -67,7 +67,7 @@ rule summarize_sweep:
         "results/logs/summarize_sweep.log",
     threads: 1
     resources:
-        mem_mb=500,
+        mem_mb=input_memory(floor_mb=500, copies=16),
         runtime=5,
     params:
         combinations=sweep_combinations(),
@@ -90,7 +90,7 @@ rule plot_sweep:
         "results/logs/plot_sweep/{by}.log",
     threads: 1
     resources:
-        mem_mb=1000,
+        mem_mb=input_memory(floor_mb=1000, copies=16),
         runtime=5,
     params:
         fixed=sweep_fixed,

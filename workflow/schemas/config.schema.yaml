@@ -126,6 +126,18 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 100.0
+      speaker:
+        description: >-
+          Which simulated speaker (docs/simulated-speaker.md). "calibrated" is shaped like the
+          paper's data: plain PCA's share of the then remaining variance per component is within
+          5 points of the paper's Figure 6 (about 60, 60, 34, 25, 25, 25 %), reached by wider
+          articulator ranges (all but jaw opening), soft-tissue motion that no articulator explains
+          (which also slides the head reference markers a little) and slow marker jitter; the
+          other models' measures are not tuned. "easy" is the articulatory model alone plus white
+          marker noise, on which seven articulators explain nearly everything (plain PCA reaches
+          99 % at six components).
+        enum: [easy, calibrated]
+        default: easy
   cleaning:
     description: Spike removal, gap filling and the choice of markers and utterances.
     type: object
@@ -400,3 +412,15 @@ properties:
           minItems: 3
           maxItems: 3
         default: null
+  audit:
+    description: What the audit notebook (results/audit/audit.html) includes beyond the run's own files.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      design_records:
+        description: Session records exported by the guide designer (results/designer/index.html, its button "Session as JSON"; JSON of format gnome-designer-session version 1), as paths relative to the project folder. Each is an input of the audit, which lists its steps (guide, markers, axes, degree, the plain and the guided component's share of the remaining variance) and says where it does not fit the run's data (docs/designer.md). A file that is missing, larger than 4 MiB or not such a record stops the run with its name and the field at fault.
+        type: array
+        items: {type: string, minLength: 1}
+        uniqueItems: true
+        default: []

@@ -10,21 +10,21 @@ output.flagged (per frame: residual, worst marker, deformation, flagged and why)
 
 import warnings
 
-import numpy as np
 import pandas as pd
 
-from gnome.files import load_frames, log_to, save_frames, write_csv
-from gnome.study import align_frames
+from gnome.alignment import align_frames
+from gnome.files import log_to, write_csv
+from gnome.frames import Frames
 
 log = log_to(snakemake.log[0])
 warnings.showwarning = lambda message, *args, **kwargs: log.warning("%s", message)
-frames = load_frames(snakemake.input.frames)
+frames = Frames.load(snakemake.input.frames)
 settings = snakemake.params.alignment
 result = align_frames(
-    frames["coords"],
-    frames["markers"].tolist(),
-    frames["utterance"],
-    frames["frame"],
+    frames.coords,
+    frames.markers.tolist(),
+    frames.utterance,
+    frames.frame,
     method=settings["method"],
     reference_markers=settings["reference_markers"],
     weights=settings["weights"],
@@ -34,21 +34,16 @@ result = align_frames(
     residual_threshold_mm=settings["residual_threshold_mm"],
     warn_ratio=settings["warn_ratio"],
 )
-save_frames(
-    snakemake.output.frames,
-    coords=result["aligned"],
-    markers=frames["markers"],
-    utterance=frames["utterance"],
-    frame=frames["frame"],
-    reference_residual_mm=result["residual"],
-    reference_markers=np.asarray(settings["reference_markers"], dtype=str),
+frames.aligned(
+    result["aligned"],
+    method=settings["method"],
+    reference_markers=settings["reference_markers"],
     reference_shape=result["target"],
-    alignment_method=np.asarray(settings["method"]),
-    reference_weights=np.array([settings["weights"].get(m, np.nan) for m in settings["reference_markers"]]),
-    **({"rate_hz": frames["rate_hz"]} if "rate_hz" in frames else {}),
-)
+    weights=settings["weights"],
+    residual_mm=result["residual"],
+).save(snakemake.output.frames)
 write_csv(
-    pd.DataFrame({"utterance": frames["utterance"], "frame": frames["frame"], "rms_mm": result["residual"]}),
+    pd.DataFrame({"utterance": frames.utterance, "frame": frames.frame, "rms_mm": result["residual"]}),
     snakemake.output.residual,
 )
 axes = ["x", "y", "z"][: result["target"].shape[1]]

@@ -8,12 +8,13 @@ Out: output.page (self-contained HTML, no network or server needed).
 """
 
 from gnome.explorer import build_explorer
-from gnome.files import load_frames, log_to, write_text
+from gnome.files import log_to, write_text
+from gnome.frames import Frames
 
 log = log_to(snakemake.log[0])
 page = build_explorer(
     snakemake.input.model,
-    load_frames(snakemake.input.frames),
+    Frames.load(snakemake.input.frames),
     max_frames=snakemake.params.max_frames,
     mesh=snakemake.input.get("mesh", snakemake.params.mesh_triangles),
 )

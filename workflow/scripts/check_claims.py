@@ -9,7 +9,7 @@ bootstrap_n_boot, bootstrap_note; heldout_holds is "not possible" and heldout_nu
 reason when the session cannot be split).
 """
 
-from gnome.evaluate import heldout_claims, paper_claims
+from gnome.claims import heldout_claims, paper_claims
 from gnome.files import log_to, read_table, write_csv
 
 log = log_to(snakemake.log[0])

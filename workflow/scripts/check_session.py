@@ -17,7 +17,7 @@ import json
 
 from gnome.config import check_recordings, markers_from_cell, recordings_table
 from gnome.files import log_to, write_csv, write_text
-from gnome.study import read_configured_session
+from gnome.reading import read_configured_session
 
 log = log_to(snakemake.log[0])
 reading = snakemake.params.reading

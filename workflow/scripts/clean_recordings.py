@@ -17,9 +17,10 @@ or dropped, and why).
 
 from gnome.axes import axes_to_array, session_axes
 from gnome.clean import clean_session
-from gnome.files import log_to, save_frames, write_csv
+from gnome.files import log_to, write_csv
+from gnome.frames import Frames
 from gnome.lowpass import describe_lowpass
-from gnome.study import read_configured_session
+from gnome.reading import read_configured_session
 
 log = log_to(snakemake.log[0])
 reading = snakemake.params.reading
@@ -38,15 +39,14 @@ axes = session_axes(
 log.info("recording axes: %s", axes.describe())
 session = clean_session(recordings, **snakemake.params.cleaning)
 selection = session.selection
-save_frames(
-    snakemake.output.frames,
+Frames(
     coords=session.coords,
     markers=session.markers,
     utterance=session.utterance,
     frame=session.frame,
     rate_hz=session.rate_hz,
     recording_axes=axes_to_array(axes.axes),
-)
+).save(snakemake.output.frames)
 write_csv(session.availability, snakemake.output.availability, index=True)
 write_csv(session.filled, snakemake.output.filled, index=True)
 write_csv(session.spikes, snakemake.output.spikes, index=True)

@@ -9,14 +9,15 @@ import pandas as pd
 
 from gnome import Model
 from gnome.evaluate import match_truth, truth_correlations
-from gnome.files import load_frames, log_to, read_table, write_csv
+from gnome.files import log_to, read_table, write_csv
+from gnome.frames import Frames
 
 log = log_to(snakemake.log[0])
-frames = load_frames(snakemake.input.frames)
+frames = Frames.load(snakemake.input.frames)
 truth, articulators = match_truth(
-    read_table(snakemake.input.truth), frames["utterance"], frames["frame"], source=snakemake.input.truth
+    read_table(snakemake.input.truth), frames.utterance, frames.frame, source=snakemake.input.truth
 )
-X = frames["coords"].reshape(frames["coords"].shape[0], -1)
+X = frames.coords.reshape(frames.coords.shape[0], -1)
 tables = []
 for name, path in zip(snakemake.params.models, snakemake.input.models):
     model = Model.load(path)

@@ -10,13 +10,14 @@ import pandas as pd
 
 from gnome import Model
 from gnome.evaluate import model_metrics
-from gnome.files import load_frames, log_to, write_csv
+from gnome.files import log_to, write_csv
+from gnome.frames import Frames
 
 log = log_to(snakemake.log[0])
-frames = load_frames(snakemake.input.frames)
-rate = float(frames["rate_hz"]) if "rate_hz" in frames else None
+frames = Frames.load(snakemake.input.frames)
+rate = frames.rate_hz
 tables = [
-    model_metrics(Model.load(path), frames["coords"], name=name, utterance=frames["utterance"], rate_hz=rate)
+    model_metrics(Model.load(path), frames.coords, name=name, utterance=frames.utterance, rate_hz=rate)
     for name, path in zip(snakemake.params.models, snakemake.input.models)
 ]
 write_csv(pd.concat(tables, ignore_index=True), snakemake.output.metrics)

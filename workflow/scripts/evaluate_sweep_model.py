@@ -7,20 +7,23 @@ Out: output.model (model file), output.metrics (CSV: per number of components, t
 in-sample measures and the pooled held-out ones, heldout_*).
 """
 
-from gnome.files import load_frames, log_to, write_csv
-from gnome.study import evaluate_combination, make_folds, save_study_model
+from gnome.alignment import save_study_model
+from gnome.files import log_to, write_csv
+from gnome.folds import make_folds
+from gnome.frames import Frames
+from gnome.validation import evaluate_combination
 
 log = log_to(snakemake.log[0])
-frames = load_frames(snakemake.input.frames)
+frames = Frames.load(snakemake.input.frames)
 params = snakemake.params
 wildcards = snakemake.wildcards
 validation = params.validation
-folds = make_folds(frames["utterance"], scheme=validation["scheme"], k=validation["k"], seed=validation["seed"])
+folds = make_folds(frames.utterance, scheme=validation["scheme"], k=validation["k"], seed=validation["seed"])
 name = f"{wildcards.alignment}/{wildcards.guide_set}/degree{wildcards.degree}"
 model, axes, table, _ = evaluate_combination(
-    frames["coords"],
-    frames["markers"].tolist(),
-    frames["utterance"],
+    frames.coords,
+    frames.markers.tolist(),
+    frames.utterance,
     degree=int(wildcards.degree),
     n_components=params.n_components,
     guide_set=params.guide_set,

@@ -7,12 +7,13 @@ column per component named after it; see gnome.export.score_table).
 
 from gnome import Model
 from gnome.export import score_table
-from gnome.files import load_frames, log_to, write_csv
+from gnome.files import log_to, write_csv
+from gnome.frames import Frames
 
 log = log_to(snakemake.log[0])
 table = score_table(
     Model.load(snakemake.input.model),
-    load_frames(snakemake.input.frames),
+    Frames.load(snakemake.input.frames),
     source=snakemake.input.model,
     frames_source=snakemake.input.frames,
 )

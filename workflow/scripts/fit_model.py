@@ -7,12 +7,14 @@ model) and its name, params.n_components, params.max_gap (gap filling, recorded 
 Out: output.model (JSON model file, format gnome-model version 1).
 """
 
-from gnome.files import load_frames, log_to, read_table
+from gnome.alignment import save_study_model
+from gnome.files import log_to, read_table
+from gnome.frames import Frames
 from gnome.selection import require_kept
-from gnome.study import fit_study_model, save_study_model
+from gnome.specs import fit_study_model
 
 log = log_to(snakemake.log[0])
-frames = load_frames(snakemake.input.frames)
+frames = Frames.load(snakemake.input.frames)
 params = snakemake.params
 require_kept(
     params.guide_set,
@@ -21,8 +23,8 @@ require_kept(
     context=f"guide set {params.guide_set_name!r}",
 )
 model, axes = fit_study_model(
-    frames["coords"],
-    frames["markers"].tolist(),
+    frames.coords,
+    frames.markers.tolist(),
     degree=params.degree,
     n_components=params.n_components,
     guide_set=params.guide_set,
@@ -38,3 +40,4 @@ save_study_model(
     max_gap=params.max_gap,
 )
 log.info("variance explained: %s", ", ".join(f"{v:.4f}" for v in model.variance_explained_))
+log.info("engine: %s (%s)", model.fit_solver_, ", ".join(model.fit_routes_))

@@ -9,16 +9,17 @@ output.shares (every candidate's share at every step), output.guide_set (YAML gu
 
 import yaml
 
-from gnome.files import load_frames, log_to, read_table, write_csv, write_text
+from gnome.files import log_to, read_table, write_csv, write_text
+from gnome.frames import Frames
 from gnome.guides import guide_set_from_order, order_guides
 from gnome.selection import require_kept
 
 log = log_to(snakemake.log[0])
-frames = load_frames(snakemake.input.frames)
+frames = Frames.load(snakemake.input.frames)
 params = snakemake.params
 require_kept(params.candidates, read_table(snakemake.input.selection), context="config guide_candidates")
 order, shares = order_guides(
-    frames["coords"], frames["markers"].tolist(), params.candidates, n_components=params.n_components
+    frames.coords, frames.markers.tolist(), params.candidates, n_components=params.n_components
 )
 hand_made = list(params.hand_made) + [""] * len(order)
 order["hand_made"] = hand_made[: len(order)]

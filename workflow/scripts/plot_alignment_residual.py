@@ -4,8 +4,9 @@ In: input.residual (CSV: utterance, frame, rms_mm), params.threshold_mm.
 Out: output.png, output.svg.
 """
 
+from gnome.figures.quality import plot_alignment_residual
+from gnome.figures.style import save_figure
 from gnome.files import log_to, read_table
-from gnome.plots import plot_alignment_residual, save_figure
 
 log_to(snakemake.log[0])
 figure = plot_alignment_residual(read_table(snakemake.input.residual), threshold_mm=snakemake.params.threshold_mm)

@@ -4,8 +4,9 @@ In: input.availability (utterance x marker CSV), input.selection (kept or droppe
 Out: output.png, output.svg.
 """
 
+from gnome.figures.quality import plot_availability
+from gnome.figures.style import save_figure
 from gnome.files import log_to, read_table
-from gnome.plots import plot_availability, save_figure
 
 log_to(snakemake.log[0])
 # Utterance and marker names stay as written: "0021" is not 21.

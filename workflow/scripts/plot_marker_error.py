@@ -4,9 +4,10 @@ In: input.metrics (metrics CSV of all models), input.noise (noise floor estimate
 Out: output.png, output.svg.
 """
 
+from gnome.evaluate import noise_floor_mm
+from gnome.figures.marker_error import plot_marker_error
+from gnome.figures.style import save_figure
 from gnome.files import log_to, read_table
-from gnome.plots import plot_marker_error, save_figure
-from gnome.study import noise_floor_mm
 
 log_to(snakemake.log[0])
 figure = plot_marker_error(

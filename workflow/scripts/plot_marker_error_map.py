@@ -5,20 +5,22 @@ Out: output.png, output.svg, output.table (CSV: marker, mean_error_mm, rms_error
 """
 
 from gnome import Model
-from gnome.files import load_frames, log_to, write_csv
-from gnome.plots import plot_marker_error_map, save_figure
-from gnome.study import marker_errors
+from gnome.evaluate import marker_errors
+from gnome.figures.marker_error import plot_marker_error_map
+from gnome.figures.style import save_figure
+from gnome.files import log_to, write_csv
+from gnome.frames import Frames
 
 log_to(snakemake.log[0])
-frames = load_frames(snakemake.input.frames)
+frames = Frames.load(snakemake.input.frames)
 model = Model.load(snakemake.input.model)
-coords = frames["coords"]
-table = marker_errors(model, coords, frames["markers"].tolist())
+coords = frames.coords
+table = marker_errors(model, coords, frames.markers.tolist())
 write_csv(table, snakemake.output.table)
 figure = plot_marker_error_map(
     coords.mean(axis=0),
     table["mean_error_mm"].to_numpy(),
-    frames["markers"].tolist(),
+    frames.markers.tolist(),
     title=f"{snakemake.wildcards.model}: mean error per marker, {len(model.directions_)} components",
 )
 save_figure(figure, snakemake.output.png, snakemake.output.svg)

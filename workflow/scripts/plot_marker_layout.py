@@ -4,12 +4,14 @@ In: input.frames (aligned frames file), params.reference_markers.
 Out: output.png, output.svg.
 """
 
-from gnome.files import load_frames, log_to
-from gnome.plots import plot_marker_layout, save_figure
+from gnome.figures.layout import plot_marker_layout
+from gnome.figures.style import save_figure
+from gnome.files import log_to
+from gnome.frames import Frames
 
 log_to(snakemake.log[0])
-frames = load_frames(snakemake.input.frames)
+frames = Frames.load(snakemake.input.frames)
 figure = plot_marker_layout(
-    frames["coords"].mean(axis=0), frames["markers"].tolist(), snakemake.params.reference_markers
+    frames.coords.mean(axis=0), frames.markers.tolist(), snakemake.params.reference_markers
 )
 save_figure(figure, snakemake.output.png, snakemake.output.svg)

@@ -4,8 +4,9 @@ In: input.metrics (metrics CSV of all models).
 Out: output.png, output.svg.
 """
 
+from gnome.figures.style import save_figure
+from gnome.figures.variance import plot_relative_variance
 from gnome.files import log_to, read_table
-from gnome.plots import plot_relative_variance, save_figure
 
 log_to(snakemake.log[0])
 figure = plot_relative_variance(read_table(snakemake.input.metrics))

@@ -4,8 +4,9 @@ In: input.summary (sweep summary CSV), params.fixed (the varied dimension and th
 Out: output.png, output.svg.
 """
 
+from gnome.figures.style import save_figure
+from gnome.figures.sweep import plot_sweep
 from gnome.files import log_to, read_table
-from gnome.plots import plot_sweep, save_figure
 
 log_to(snakemake.log[0])
 fixed = dict(snakemake.params.fixed)

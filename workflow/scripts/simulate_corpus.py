@@ -1,6 +1,7 @@
 """Simulate the speaker: one C3D file per utterance and a CSV of the true articulators.
 
-In: params.simulation (seed, vowels, consonants, reliable VCVs, noise, rate).
+In: params.simulation (seed, vowels, consonants, reliable VCVs, noise, rate, and the speaker:
+"easy" or "calibrated", see docs/simulated-speaker.md).
 Out: output.recordings (C3D, in the order of gnome.synth.utterance_ids), output.truth (CSV).
 """
 
@@ -15,4 +16,9 @@ written = write_corpus(corpus, Path(snakemake.output.recordings[0]).parent, snak
 expected = [Path(p) for p in snakemake.output.recordings]
 if [Path(p) for p in written] != expected:
     raise RuntimeError(f"the simulator wrote {len(written)} files, the workflow expected {len(expected)}")
-log.info("simulated %d utterances, %d frames", len(written), len(corpus.truth))
+log.info(
+    "simulated %d utterances, %d frames (speaker %s)",
+    len(written),
+    len(corpus.truth),
+    snakemake.params.simulation["speaker"],
+)

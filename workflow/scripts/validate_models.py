@@ -13,27 +13,29 @@ output.bootstrap (CSV: per claim, its margin, percentile interval and a note).
 
 from threadpoolctl import threadpool_limits
 
-from gnome.files import load_frames, log_to, read_table, write_csv
+from gnome.files import log_to, read_table, write_csv
+from gnome.folds import plan_folds
+from gnome.frames import Frames
 from gnome.selection import require_kept
-from gnome.validation import plan_folds, validate_session
+from gnome.validation import validate_session
 
 log = log_to(snakemake.log[0])
-frames = load_frames(snakemake.input.frames)
+frames = Frames.load(snakemake.input.frames)
 params = snakemake.params
 validation = params.validation
-markers = frames["markers"].tolist()
+markers = frames.markers.tolist()
 selection = read_table(snakemake.input.selection)
 for name, settings in params.models.items():
     require_kept(
         settings["guide_set"], selection, n_components=params.n_components,
         context=params.guide_set_names.get(name, "guide set"),
     )
-plan = plan_folds(frames["utterance"], scheme=validation["scheme"], k=validation["k"], seed=validation["seed"])
+plan = plan_folds(frames.utterance, scheme=validation["scheme"], k=validation["k"], seed=validation["seed"])
 log.info("held-out evaluation: %s", plan.note)
 # Many small fits: one BLAS thread each is faster than two competing ones.
 with threadpool_limits(limits=snakemake.threads):
     heldout, bootstrap = validate_session(
-        frames["coords"], markers, frames["utterance"], models=params.models, plan=plan,
+        frames.coords, markers, frames.utterance, models=params.models, plan=plan,
         n_components=params.n_components, n_boot=validation["bootstrap"], seed=validation["seed"],
         components=params.components, tolerance=params.tolerance, relative_threshold=params.relative_threshold,
         guide_set_names=params.guide_set_names,

@@ -15,7 +15,7 @@ import math
 import re
 from pathlib import Path
 
-from ..io import UNIT_TO_MM, RecordingError
+from ..recording import UNIT_TO_MM, RecordingError
 
 #: A reader builds at most this many bytes of values per byte of the file it reads.
 #: Uncompressed formats stay far below it (float64 from 16-bit integers is 4x, and

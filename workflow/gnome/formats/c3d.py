@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import NON_MARKER_POINT_PARAMETERS, UNIT_TO_MM, Recording, RecordingError
+from ..recording import UNIT_TO_MM, Recording, RecordingError
 from ._common import file_label, read_whole
 
 KIND = "C3D"
@@ -51,6 +51,10 @@ MAX_STRINGS = 65_535
 #: Numeric parameters are decoded no further than this many values (the reader uses
 #: the first one or two).
 MAX_NUMBERS = 16
+
+#: POINT parameters that list the labels of points that are not markers (model
+#: outputs that Vicon Nexus stores as points next to the markers).
+NON_MARKER_POINT_PARAMETERS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS")
 
 #: DEC floats are converted this many frames at a time, so the conversion's
 #: temporary arrays stay small.
@@ -317,7 +321,41 @@ def _point_coords(
 
 
 def read_c3d(path: str | os.PathLike, *, include_non_markers: bool = False) -> Recording:
-    """Read the 3-D points of a C3D file; see :func:`gnome.io.read_c3d` for the contract."""
+    """Read the marker trajectories of a C3D file.
+
+    The file is parsed by :mod:`gnome.formats.c3d` (integer and float storage;
+    Intel, DEC and MIPS processor formats; POINT:LABELS2... for more than 255
+    points; POINT:FRAMES or TRIAL:ACTUAL_END_FIELD for more than 65535 frames).
+    Unlike :func:`read_recording`, this does not refuse markers without data or
+    implausible units.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The C3D file.
+    include_non_markers : bool, default False
+        Also return the points whose labels are listed in POINT:ANGLES,
+        POINT:FORCES, POINT:MOMENTS, POINT:POWERS or POINT:SCALARS (model outputs
+        that Vicon Nexus stores as points). Their values are returned as stored,
+        without the length-unit conversion, since they are angles, forces, ...
+
+    Returns
+    -------
+    Recording
+        ``coords`` of shape (n_frames, n_markers, 3) in mm (POINT:UNITS "m", "cm"
+        and "mm" are converted; a file without units is taken as mm), ``markers``
+        from POINT:LABELS with surrounding whitespace removed, ``rate_hz`` from
+        POINT:RATE (or the header) and ``source`` the path. A sample is missing
+        (NaN) when its residual is negative, a coordinate is NaN, or it is exactly
+        (0, 0, 0).
+
+    Raises
+    ------
+    RecordingError
+        If the file does not exist, cannot be parsed, is cut short, has no frames or
+        no markers, has repeated or missing labels, or has unknown units; the
+        message names the path.
+    """
     path = Path(path)
     label = file_label(KIND, path)
     data = read_whole(path, KIND)

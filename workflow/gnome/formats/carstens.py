@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import Recording, RecordingError
+from ..recording import Recording, RecordingError
 from ._common import decimal, file_label, iter_lines, read_whole, whole_number
 
 KIND = "Carstens .pos"

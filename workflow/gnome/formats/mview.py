@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import Recording, RecordingError, Segment
+from ..recording import Recording, RecordingError, Segment
 from ._common import file_label, read_whole
 from .matfile import MatFileError, MatStructArray, load_mat
 

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..files import atomic_path
-from ..io import Recording, RecordingError, _as_3d
+from ..recording import Recording, RecordingError, as_3d
 from ._common import (
     DecodeBudget,
     decode_text,
@@ -197,14 +197,22 @@ def _number(value: float) -> str:
 
 
 def write_trc(path: str | os.PathLike, recording: Recording) -> None:
-    """Write a Recording as a TRC file in mm; see :func:`gnome.io.write_trc`.
+    """Write a Recording as a TRC file (tab-separated text, units mm).
 
     Layout as in the module notes, with a blank line before the data, frames
     numbered from 1, times ``(frame - 1) / rate_hz`` with 6 decimals, coordinates
     with 6 decimals (1e-6 mm), empty cells for missing samples, ``\\n`` line ends.
     Line 1 names the file (its name, not the directory). A 2-D recording is
-    written with z = 0. The output is byte-for-byte determined by the recording
-    and the file name.
+    written with z = 0 and reads back as 3-D; segments are not written. The
+    output is byte-for-byte determined by the recording and the file name, and is
+    written atomically (temporary name, then rename).
+
+    Raises
+    ------
+    RecordingError
+        If the recording is empty or a label contains a tab or a line break.
+    FileNotFoundError
+        If the directory of ``path`` does not exist.
     """
     path = Path(path)
     if not isinstance(recording, Recording):
@@ -233,7 +241,7 @@ def write_trc(path: str | os.PathLike, recording: Recording) -> None:
         "\t".join(axes),
         "",
     ]
-    coords = _as_3d(recording)
+    coords = as_3d(recording)
     missing = recording.missing
     for frame in range(n_frames):
         cells = [str(frame + 1), f"{frame / recording.rate_hz:.6f}"]

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import Recording, RecordingError
+from ..recording import Recording, RecordingError
 from ._common import (
     DecodeBudget,
     decode_text,
