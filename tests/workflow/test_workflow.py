@@ -257,7 +257,7 @@ def test_own_recordings_run_without_ground_truth(tmp_path):
     # ... and the run makes what reads the recordings and the mesh (the study's other rules, on
     # recordings of one's own, run in tests/workflow/test_own_sessions.py).
     outputs = ["results/evaluation/metrics.csv", "results/audit/audit.ipynb", "results/explorer/guided-cubic.html",
-               "results/figures/fig3_extremes/guided-cubic.png", "results/animations/guided-cubic/1-jaw-open-close.gif"]
+               "results/figures/fig3_extremes/guided-cubic.png", "results/animations/guided-cubic"]
     done = snakemake(directory, *outputs)
     assert done.returncode == 0, done.stderr[-5000:]
     metrics = pd.read_csv(directory / "results/evaluation/metrics.csv")
@@ -266,6 +266,7 @@ def test_own_recordings_run_without_ground_truth(tmp_path):
     assert not (directory / "results/corpus").exists()
     audit = (directory / "results/audit/audit.ipynb").read_text()
     assert "There is no ground truth for these recordings" in audit and "c3d/a-d-a.c3d" in audit
+    assert (directory / "results/animations/guided-cubic/1-jaw-open-close.gif").is_file()
     log = (directory / "results/logs/animate_model/guided-cubic.log").read_text()
     assert "24 frames" in log and "2 triangles" in log
 
