@@ -20,9 +20,9 @@ simulation:
   reliable_consonants: [d, g, j, l, p, r, sh, v, z]
   noise_mm: 0.15
   rate_hz: 100.0
-  # "easy": the articulatory model plus white noise; "calibrated": shaped like the paper's
-  # data (docs/simulated-speaker.md).
-  speaker: easy
+  # "calibrated": shaped like the paper's data; "easy": the articulatory model plus white
+  # noise, the speaker of earlier versions (docs/simulated-speaker.md).
+  speaker: calibrated
 
 cleaning:
   # Gaps of up to this many frames are filled by interpolation ("cubic" or "pchip").
@@ -166,13 +166,24 @@ validation:
   bootstrap: 200
 
 claims:
-  # Number of components at which the models are compared.
+  # One row per statement of the paper (results/evaluation/claims.csv); each claim is checked
+  # at every number of components it speaks of, up to this many.
   components: 6
-  # "About as much" variance: within this many (fraction, 0.02 = 2 percentage points).
+  # "About as much" variance (Figure 4): within this many (fraction, 0.02 = 2 percentage points).
   variance_tolerance: 0.02
-  # "Each of the first two components explains at least this share of the remaining variance."
+  # Figure 6's "nearly 60 %", "about 34 %", "about 25 %" for plain PCA: within 5 points.
+  relative_variance_tolerance: 0.05
+  # Components 1 and 2 of every model explain at least this share of the remaining variance.
   relative_variance_threshold: 0.5
+  # Section 3.3: a plain component is "mainly" an articulator when |r| >= this (and highest).
+  identity_correlation: 0.7
+  # The articulators of plain components 1 and 2: truth file column, and guided component name.
+  plain_articulators:
+    - {truth: jaw_open, guide: jaw open/close}
+    - {truth: lip_round, guide: lip spread/round}
 
 figures:
   # Components drawn at their extreme positions (the paper's Figure 3).
   extreme_components: 5
+  # Name the markers in Figure 3.
+  extreme_labels: false

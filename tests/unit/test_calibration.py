@@ -18,8 +18,13 @@ CONFIG = yaml.safe_load((Path(__file__).resolve().parents[2] / "config.yaml").re
 EASY_SHARES = np.array([71.6, 76.0, 53.3, 36.7, 33.4, 44.7]) / 100
 
 
-def test_the_calibrated_speaker_has_the_papers_shape():
-    table = calibration_table(CONFIG, speaker="calibrated")
+@pytest.fixture(scope="module")
+def calibrated():
+    return calibration_table(CONFIG, speaker="calibrated")
+
+
+def test_the_calibrated_speaker_has_the_papers_shape(calibrated):
+    table = calibrated
     assert table["component"].tolist() == [1, 2, 3, 4, 5, 6]
     assert table["target"].tolist() == [0.60, 0.60, 0.34, 0.25, 0.25, 0.25]
     for row in table.itertuples():
@@ -59,3 +64,14 @@ def test_bad_arguments_are_refused():
         calibration.study_relative_variance(CONFIG, speaker="hard")
     with pytest.raises(TypeError, match="config must be a mapping as read from YAML, got str"):
         calibration.study_relative_variance("config.yaml")
+
+
+def test_the_readme_shows_the_calibration_this_code_reaches(calibrated):
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    shown = re.search(r"<!-- calibration:start -->\n(.*?)\n<!-- calibration:end -->", readme, re.S)
+    assert shown, "README.md has no calibration block"
+    rows = {line.split("|")[1].strip(): line.split("|")[2:-1] for line in shown.group(1).splitlines()[2:]}
+    target = [float(cell) for cell in rows["the paper's Figure 6 (target)"]]
+    reached = [float(cell) for cell in rows["the simulated speaker"]]
+    assert target == [round(100 * value) for value in calibrated["target"]]
+    assert reached == [round(100 * value, 1) for value in calibrated["reached"]]

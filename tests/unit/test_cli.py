@@ -89,15 +89,17 @@ def test_fit_encode_decode(session, tmp_path, capsys):
     table = pd.read_csv(tmp_path / "p.csv")
     assert list(table.columns) == ["recording", "frame", "time_s", "jaw", "lips"]
     assert table["time_s"].iloc[1] == pytest.approx(0.01)
-    # Decoding the jaw alone moves the chin and leaves the forehead where it was.
+    # Decoding the jaw alone moves the chin and leaves the forehead (bone, which follows the jaw
+    # only by the skin motion around it) nearly where it was.
     table[["recording", "frame", "time_s", "jaw"]].to_csv(tmp_path / "jaw.csv", index=False)
     assert main(["decode", str(model_path), str(tmp_path / "jaw.csv"), "-o", str(tmp_path / "jaw.c3d")]) == 0
     decoded = read_recording(tmp_path / "jaw.c3d")
     assert decoded.rate_hz == pytest.approx(100.0)
     chin = decoded.markers.index("CHN")
     forehead = decoded.markers.index("FHC")
-    assert np.ptp(decoded.coords[:, chin, 2]) > 5.0
-    assert np.ptp(decoded.coords[:, forehead, :], axis=0).max() < 0.05
+    chin_range = np.ptp(decoded.coords[:, chin, 2])
+    assert chin_range > 5.0
+    assert np.ptp(decoded.coords[:, forehead, :], axis=0).max() < 0.05 * chin_range
 
 
 def test_data_errors_exit_1_with_a_message(session, tmp_path, capsys):

@@ -61,27 +61,33 @@ def test_claims_report_what_holds_and_what_fails():
     error = {
         "plain-linear": [2.0, 1.5, 1.2],
         "guided-linear": [2.2, 1.8, 1.5],
-        "plain-cubic": [1.9, 1.4, 1.3],  # worse than plain linear at 3: this claim fails
-        "guided-cubic": [2.0, 1.5, 1.1],
+        "plain-cubic": [1.9, 1.4, 1.3],  # worse than plain linear at 3: this claim fails there
+        "guided-cubic": [2.1, 1.6, 1.1],
     }
-    claims = paper_claims(metrics_table(ve, error), components=3, tolerance=0.02).set_index("claim")
+    settings = {"components": 3, "variance_tolerance": 0.05}
+    claims = paper_claims(metrics_table(ve, error), settings=settings).set_index("claim")
     assert claims.loc["guided_linear_explains_least", "holds"]
     assert claims.loc["plain_cubic_explains_most", "holds"]
     assert claims.loc["guided_cubic_explains_about_as_much_as_plain_linear", "holds"]
     assert not claims.loc["cubic_beats_linear_error_plain", "holds"]
+    assert claims.loc["cubic_beats_linear_error_plain", "fails_at"] == "3"
     assert claims.loc["cubic_beats_linear_error_guided", "holds"]
-    assert claims.loc["guided_cubic_lower_error_than_plain_linear", "holds"]
+    assert claims.loc["guided_cubic_lower_error_than_plain_linear", "fails_at"] == "1, 2"
     # guided-linear's second component explains 0.15 / 0.45 = 1/3 of the remaining variance.
-    assert not claims.loc["first_two_components_half_remaining_guided-linear", "holds"]
-    assert claims.loc["first_two_components_half_remaining_plain-cubic", "holds"]
-    tight = paper_claims(metrics_table(ve, error), components=3, tolerance=0.005).set_index("claim")
-    assert not tight.loc["guided_cubic_explains_about_as_much_as_plain_linear", "holds"]
+    assert not claims.loc["first_two_components_half_remaining", "holds"]
+    assert claims.loc["first_two_components_half_remaining", "fails_at"] == "2"
+    # Three components: component 6 against 5 cannot be checked, and the plain components'
+    # articulators need scores that a metrics table does not have.
+    assert claims.loc["guided_component_6_explains_more_than_5", "holds"] == "not possible"
+    assert claims.loc["plain_components_jaw_and_lips", "holds"] == "not possible"
+    tight = paper_claims(metrics_table(ve, error), settings={**settings, "variance_tolerance": 0.005}).set_index("claim")
+    assert tight.loc["guided_cubic_explains_about_as_much_as_plain_linear", "fails_at"] == "2, 3"
 
 
 def test_claims_need_the_four_models():
     table = metrics_table({"plain-linear": [0.5, 0.7]}, {"plain-linear": [1.0, 0.5]})
-    with pytest.raises(ValueError, match="missing: \\['guided-cubic', 'guided-linear', 'plain-cubic'\\]"):
-        paper_claims(table, components=2)
+    with pytest.raises(ValueError, match="metrics lack: \\['guided-cubic', 'guided-linear', 'plain-cubic'\\]"):
+        paper_claims(table, settings={"components": 2})
 
 
 def test_truth_correlations_find_the_articulator_each_score_follows():

@@ -9,9 +9,23 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
-from gnome import Model
-from gnome.mesh import as_triangles, face_mesh, mesh_edges, mesh_triangles, model_triangles, neutral_face
+from gnome import Model, synth
+from gnome.mesh import (
+    PROFILE_DUPLICATE_MM,
+    as_triangles,
+    face_mesh,
+    head_origin,
+    mesh_edges,
+    mesh_triangles,
+    model_triangles,
+    near_side_markers,
+    neutral_face,
+    profile_mesh,
+)
 from samples import FACE, FACE_MARKERS as MARKERS
 
 
@@ -143,3 +157,115 @@ def test_the_mesh_loads_without_matplotlib():
     script = "import json, sys; import gnome.mesh; print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib')))"
     completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     assert json.loads(completed.stdout) == []
+
+
+# --------------------------------------------------------------------------------------------
+# The profile mesh and the head-centred origin
+# --------------------------------------------------------------------------------------------
+
+SIMULATED = np.array([synth.NEUTRAL_FACE[name] for name in synth.MARKERS])
+
+
+def _orientation(a, b, c):
+    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+
+
+def crossing_edges(points, triangles) -> list[tuple[int, int, int, int]]:
+    """Pairs of mesh edges without a shared marker that cross each other in the plane of ``points``."""
+    edges = mesh_edges(triangles)
+    crossings = []
+    for i, (a, b) in enumerate(edges):
+        for c, d in edges[i + 1:]:
+            if len({a, b, c, d}) < 4:
+                continue
+            p, q, r, s_ = points[a], points[b], points[c], points[d]
+            if (_orientation(p, q, r) * _orientation(p, q, s_) < 0) and (_orientation(r, s_, p) * _orientation(r, s_, q) < 0):
+                crossings.append((a, b, c, d))
+    return crossings
+
+
+def assert_valid_triangulation(points, triangles, tolerance=1e-9):
+    """A valid triangulation of the plane of ``points`` (n, 2): counter-clockwise triangles of positive
+    area, no two edges crossing and no used point inside another triangle."""
+    corners = points[triangles]
+    areas = _orientation(corners[:, 0], corners[:, 1], corners[:, 2]) / 2
+    assert np.all(areas > tolerance), f"triangles of zero or negative area: {triangles[areas <= tolerance].tolist()}"
+    assert crossing_edges(points, triangles) == []
+    used = np.unique(triangles)
+    for triangle, (a, b, c) in zip(triangles, corners):
+        others = np.setdiff1d(used, triangle)
+        inside = ((_orientation(a, b, points[others]) > tolerance) & (_orientation(b, c, points[others]) > tolerance)
+                  & (_orientation(c, a, points[others]) > tolerance))
+        assert not inside.any(), f"markers {others[inside].tolist()} lie inside triangle {triangle.tolist()}"
+
+
+def test_the_profile_mesh_triangulates_the_near_side_in_the_profile_plane():
+    triangles = profile_mesh(SIMULATED)
+    plane = SIMULATED[:, [1, 2]]
+    assert_valid_triangulation(plane, triangles)
+    used = set(np.unique(triangles).tolist())
+    near = set(np.flatnonzero(near_side_markers(SIMULATED)).tolist())
+    # Every marker of the left side and the midline is on the mesh, no marker of the right side.
+    assert used == near
+    assert {synth.MARKERS[i] for i in used} >= {"LTMP", "FHC", "NSR", "ULC", "LLC", "LMC", "CHN", "SUB1", "SUB2"}
+    assert not {synth.MARKERS[i] for i in used} & {"RTMP", "RMC", "RJAW", "ULR"}
+    # The frontal mesh seen from the side, which Figure 3 drew before, is the tangle this replaces.
+    assert crossing_edges(plane, face_mesh(SIMULATED[:, [0, 2]]))
+
+
+def test_the_profile_mesh_is_the_face_mesh_of_the_near_side_in_marker_order():
+    near = np.flatnonzero(near_side_markers(SIMULATED))
+    np.testing.assert_array_equal(profile_mesh(SIMULATED), near[face_mesh(SIMULATED[near][:, [1, 2]])])
+
+
+def test_the_profile_mesh_leaves_out_a_marker_on_top_of_another_and_degenerate_sides():
+    points = SIMULATED.copy()
+    lcr = synth.MARKERS.index("LLL")
+    points[lcr, 1:] = points[synth.MARKERS.index("LLC"), 1:] + PROFILE_DUPLICATE_MM / 4
+    triangles = profile_mesh(points)
+    assert lcr not in triangles
+    assert_valid_triangulation(points[:, [1, 2]], triangles)
+    # Fewer than three points, or all on one line, in the profile plane: no mesh, markers only.
+    assert profile_mesh(np.array([[0.0, 0.0, 0.0], [0.0, 1.0, 1.0], [-40.0, 5.0, 5.0]])).shape == (0, 3)
+    line = np.column_stack([np.zeros(5), np.arange(5.0), 2 * np.arange(5.0)])
+    assert profile_mesh(line).shape == (0, 3)
+    with pytest.raises(ValueError, match=r"profile_mesh: neutral must have shape \(n_markers, 3\), got \(4, 2\)"):
+        profile_mesh(np.zeros((4, 2)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(arrays(np.int64, st.tuples(st.integers(4, 25), st.just(3)), elements=st.integers(-1000, 1000)))
+def test_any_profile_mesh_is_a_valid_triangulation_of_the_profile_plane(tenths_mm):
+    # Marker positions as motion capture stores them, to 0.1 mm; several may share a line or a point.
+    points = tenths_mm / 10.0
+    triangles = profile_mesh(points)
+    assert set(np.unique(triangles).tolist()) <= set(np.flatnonzero(near_side_markers(points)).tolist())
+    assert_valid_triangulation(points[:, [1, 2]], triangles, tolerance=0.0)
+
+
+def test_the_head_origin_is_the_centroid_of_the_reference_markers():
+    markers = list(synth.MARKERS)
+    origin, description = head_origin(SIMULATED, markers, ["RTMP", "LTMP", "FHC", "NSR"])
+    np.testing.assert_allclose(origin, [0.0, (-55.0 - 55.0 - 6.0 + 0.0) / 4, (10.0 + 10.0 + 48.0 + 0.0) / 4])
+    assert description == "centroid of the head reference markers RTMP, LTMP, FHC, NSR"
+    # Without reference markers, or for head-corrected data (alignment none), the centroid of the face.
+    for references, method, reason in [([], "kabsch", "no head reference markers"),
+                                       (["RTMP"], "none", "alignment.method none: head-corrected data")]:
+        origin, description = head_origin(SIMULATED, markers, references, alignment_method=method)
+        np.testing.assert_allclose(origin, SIMULATED.mean(axis=0))
+        assert description == f"centroid of all markers of the neutral face ({reason})"
+    np.testing.assert_allclose(head_origin(SIMULATED[:, 1:])[0], SIMULATED[:, 1:].mean(axis=0))
+
+
+def test_the_head_origin_refuses_a_reference_marker_the_model_lacks():
+    markers = list(synth.MARKERS)
+    with pytest.raises(ValueError, match=r"head_origin: alignment\.reference_markers: marker 'TMP' is not one of "
+                                         r"the model's markers \(markers are: RTMP, LTMP, FHC"):
+        head_origin(SIMULATED, markers, ["RTMP", "TMP"])
+    with pytest.raises(ValueError, match=r"head_origin: alignment\.reference_markers name markers, so the marker "
+                                         r"names are needed \(pass markers=\)"):
+        head_origin(SIMULATED, None, ["RTMP"])
+    with pytest.raises(ValueError, match=r"head_origin: alignment\.reference_markers must be a list of marker names, got 'RTMP'"):
+        head_origin(SIMULATED, markers, "RTMP")
+    with pytest.raises(ValueError, match="head_origin: 29 marker names for 30 rows of neutral"):
+        head_origin(SIMULATED, markers[:-1], ["RTMP"])

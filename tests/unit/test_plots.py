@@ -17,7 +17,8 @@ import pandas as pd
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from gnome.figures.extremes import plot_extremes
+from gnome import Model
+from gnome.figures.extremes import plot_extremes, row_title
 from gnome.figures.layout import plot_marker_layout
 from gnome.figures.marker_error import plot_marker_error, plot_marker_error_map
 from gnome.figures.quality import plot_alignment_residual, plot_availability
@@ -30,7 +31,8 @@ from gnome.figures.variance import (
     plot_relative_variance,
     significant,
 )
-from gnome.mesh import face_mesh, mesh_edges
+from gnome.mesh import face_mesh, mesh_edges, profile_mesh
+from gnome.specs import extreme_positions
 from samples import FACE, FACE_MARKERS as MARKERS
 
 # Coordinates are compared after a float round trip through matplotlib (float64 throughout).
@@ -302,35 +304,135 @@ def extremes_input():
     return neutral, extremes, triangles
 
 
-def test_extremes_draw_the_given_positions_in_every_row():
+def collections_by_label(axes) -> dict:
+    return {collection.get_label(): collection for collection in axes.collections}
+
+
+def origin_note(figure) -> str:
+    """The legend's title, which says where the origin is, with its line breaks as spaces."""
+    return " ".join(figure.legends[0].get_title().get_text().split())
+
+
+def marker_lines(axes) -> dict:
+    return {line.get_label(): line for line in axes.get_lines()}
+
+
+def test_extremes_draw_head_centred_positions_with_the_neutral_face_on_top():
     neutral, extremes, triangles = extremes_input()
-    figure = plot_extremes(neutral, extremes, triangles, title="test model")
+    figure = plot_extremes(neutral, extremes, triangles, title="test model", markers=MARKERS,
+                           reference_markers=REFERENCE)
     assert len(figure.axes) == 2 * len(extremes)
-    edges = mesh_edges(triangles)
+    # The origin is the centroid of the head reference markers FHL and FHR: (0, 80, 90).
+    origin = neutral[[0, 1]].mean(axis=0)
+    np.testing.assert_allclose(origin, [0.0, 80.0, 90.0])
+    near = np.array([name != "LCR" and name != "FHL" for name in MARKERS])  # the speaker's left and the midline
+    views = [((0, 2), mesh_edges(triangles), np.ones(len(MARKERS), dtype=bool)),
+             ((1, 2), mesh_edges(profile_mesh(neutral)), near)]
     for row, (name, low, high) in enumerate(extremes):
-        for column, view in enumerate([(0, 2), (1, 2)]):
+        for column, (view, edges, shown) in enumerate(views):
             axes = figure.axes[2 * row + column]
-            collections = {collection.get_label(): collection for collection in axes.collections}
+            collections = collections_by_label(axes)
+            lines = marker_lines(axes)
             for label, points in (("minimum score", low), ("maximum score", high), ("neutral", neutral)):
-                segments = np.array(collections[label].get_segments())
-                np.testing.assert_allclose(segments, points[edges][:, :, list(view)], atol=ATOL)
-            markers = {line.get_label(): line for line in axes.get_lines()}
-            np.testing.assert_allclose(markers["_maximum score markers"].get_xdata(), high[:, view[0]], atol=ATOL)
-            np.testing.assert_allclose(markers["_maximum score markers"].get_ydata(), high[:, view[1]], atol=ATOL)
-            np.testing.assert_allclose(markers["_minimum score markers"].get_ydata(), low[:, view[1]], atol=ATOL)
-        assert name in [text.get_text() for text in figure.axes[2 * row].texts]
-    # The same limits down each column, so movements compare between rows.
-    for column in (0, 1):
+                centred = points - origin
+                np.testing.assert_allclose(np.array(collections[label].get_segments()),
+                                           centred[edges][:, :, list(view)], atol=ATOL)
+                np.testing.assert_allclose(lines[f"_{label} markers"].get_xdata(), centred[shown, view[0]], atol=ATOL)
+                np.testing.assert_allclose(lines[f"_{label} markers"].get_ydata(), centred[shown, view[1]], atol=ATOL)
+            # The neutral face is drawn over both extremes, thinner, so it shows where they cover it.
+            assert collections["neutral"].get_zorder() > collections["maximum score"].get_zorder()
+            assert collections["neutral"].get_zorder() > collections["minimum score"].get_zorder()
+            assert lines["_neutral markers"].get_zorder() > lines["_maximum score markers"].get_zorder()
+            assert collections["neutral"].get_linewidth()[0] < collections["minimum score"].get_linewidth()[0]
+            assert len(axes.texts) == 0  # no marker names unless asked
+    # One row per component, titled with its number and name; frontal and profile side by side.
+    assert [subfigure.get_suptitle() for subfigure in figure.subfigs] == [
+        "component 1: jaw", "component 2: lip protrusion"]
+    assert [subfigure.axes for subfigure in figure.subfigs] == [figure.axes[0:2], figure.axes[2:4]]
+    assert [axes.get_title() for axes in figure.axes[:2]] == ["frontal", "profile, speaker's left"]
+    assert [(axes.get_xlabel(), axes.get_ylabel()) for axes in figure.axes[:2]] == [
+        ("lateral (mm, + speaker's left)", "vertical (mm)"), ("anterior (mm)", "vertical (mm)")]
+    # The same limits down each column, so movements compare between rows; they hold every point.
+    for column, view in enumerate([(0, 2), (1, 2)]):
         limits = {(figure.axes[2 * row + column].get_xlim(), figure.axes[2 * row + column].get_ylim())
                   for row in range(len(extremes))}
         assert len(limits) == 1
-    legend_texts = [text.get_text() for text in figure.legends[0].get_texts()]
-    assert {"minimum score", "maximum score"} <= set(legend_texts)
+        (x_limits, y_limits), = limits
+        everything = np.concatenate([neutral] + [p for _, low, high in extremes for p in (low, high)]) - origin
+        assert x_limits[0] < everything[:, view[0]].min() and everything[:, view[0]].max() < x_limits[1]
+        assert y_limits[0] < everything[:, view[1]].min() and everything[:, view[1]].max() < y_limits[1]
+    assert legend_texts(figure) == ["minimum score", "maximum score", "neutral (every score zero)"]
+    assert origin_note(figure) == "mm from the origin: centroid of the head reference markers FHL, FHR"
     assert figure.get_suptitle() == "test model"
 
 
-def test_extremes_refuse_mismatched_shapes():
+def test_extremes_are_the_model_decoded_at_its_extreme_scores_minus_the_origin():
+    rng = np.random.default_rng(5)
+    moves = rng.normal(size=(2, *FACE.shape))
+    moves[:, [0, 1]] = 0.0  # the head reference markers are still after alignment
+    weights = rng.normal(size=(300, 2)) * [3.0, 1.0]
+    coords = FACE + np.einsum("fk,kmd->fmd", weights, moves) + rng.normal(scale=0.01, size=(300, *FACE.shape))
+    model = Model(2, degree=3).fit(coords.reshape(300, -1))
+    neutral, extremes = extreme_positions(model, len(MARKERS), components=2)
+    figure = plot_extremes(neutral, extremes, face_mesh(neutral[:, [0, 2]]), title="t", markers=MARKERS,
+                           reference_markers=REFERENCE)
+    zero = model.inverse_transform(np.zeros((1, 2)))[0].reshape(FACE.shape)
+    origin = zero[[0, 1]].mean(axis=0)
+    for k in range(2):
+        scores = np.zeros((2, 2))
+        scores[:, k] = [model.score_min_[k], model.score_max_[k]]
+        low, high = (face.reshape(FACE.shape) - origin for face in model.inverse_transform(scores))
+        lines = marker_lines(figure.axes[2 * k])
+        for label, points in (("_minimum score markers", low), ("_maximum score markers", high),
+                              ("_neutral markers", zero - origin)):
+            np.testing.assert_allclose(lines[label].get_xdata(), points[:, 0], atol=1e-9)
+            np.testing.assert_allclose(lines[label].get_ydata(), points[:, 2], atol=1e-9)
+    # Plain component names give plain row titles.
+    assert [subfigure.get_suptitle() for subfigure in figure.subfigs] == ["component 1", "component 2"]
+
+
+@pytest.mark.parametrize("alignment_method, references, reason", [
+    ("kabsch", [], "no head reference markers"),
+    ("none", REFERENCE, "alignment.method none: head-corrected data"),
+])
+def test_extremes_without_head_reference_are_centred_on_the_neutral_face(alignment_method, references, reason):
     neutral, extremes, triangles = extremes_input()
+    figure = plot_extremes(neutral, extremes, triangles, title="t", markers=MARKERS, reference_markers=references,
+                           alignment_method=alignment_method)
+    centred = neutral - neutral.mean(axis=0)
+    lines = marker_lines(figure.axes[0])
+    np.testing.assert_allclose(lines["_neutral markers"].get_xdata(), centred[:, 0], atol=ATOL)
+    np.testing.assert_allclose(lines["_neutral markers"].get_ydata(), centred[:, 2], atol=ATOL)
+    assert origin_note(figure) == (
+        f"mm from the origin: centroid of all markers of the neutral face ({reason})")
+
+
+def test_extremes_name_the_markers_only_when_asked():
+    neutral, extremes, triangles = extremes_input()
+    figure = plot_extremes(neutral, extremes, triangles, title="t", markers=MARKERS, reference_markers=REFERENCE,
+                           labels=True)
+    origin = neutral[[0, 1]].mean(axis=0)
+    for row in range(len(extremes)):
+        frontal, profile = figure.axes[2 * row: 2 * row + 2]
+        assert [text.get_text() for text in frontal.texts] == MARKERS
+        # The profile names what it shows: the speaker's left and the midline.
+        assert [text.get_text() for text in profile.texts] == [m for m in MARKERS if m not in ("FHL", "LCR")]
+        for text in frontal.texts:
+            np.testing.assert_allclose(text.xy, (neutral - origin)[MARKERS.index(text.get_text())][[0, 2]], atol=ATOL)
+            assert text.get_zorder() > collections_by_label(frontal)["neutral"].get_zorder()
+
+
+def test_extremes_refuse_bad_input_naming_what_is_wrong():
+    neutral, extremes, triangles = extremes_input()
+    with pytest.raises(ValueError, match=r"alignment\.reference_markers: marker 'NSB' is not one of the model's "
+                                         r"markers \(markers are: FHL, FHR, NOS"):
+        plot_extremes(neutral, extremes, triangles, title="t", markers=MARKERS, reference_markers=["FHL", "NSB"])
+    with pytest.raises(ValueError, match=r"alignment\.reference_markers name markers, so the marker names are needed"):
+        plot_extremes(neutral, extremes, triangles, title="t", reference_markers=REFERENCE)
+    with pytest.raises(ValueError, match=r"plot_extremes: labels=True needs the marker names \(pass markers=\)"):
+        plot_extremes(neutral, extremes, triangles, title="t", labels=True)
+    with pytest.raises(ValueError, match="plot_extremes: markers must name the 8 markers of neutral, got 7 names"):
+        plot_extremes(neutral, extremes, triangles, title="t", markers=MARKERS[:-1])
     extremes[1] = ("lip protrusion", extremes[1][1], extremes[1][2][:-1])
     with pytest.raises(ValueError, match=r"plot_extremes: extremes\[1\] \('lip protrusion'\) high must have shape \(8, 3\), got \(7, 3\)"):
         plot_extremes(neutral, extremes, triangles, title="t")
@@ -341,6 +443,43 @@ def test_extremes_refuse_mismatched_shapes():
     shape = r"\(n_markers, 2\) or \(n_markers, 3\), got \(8, 4\)"
     with pytest.raises(ValueError, match=rf"plot_extremes: neutral must have shape {shape}"):
         plot_extremes(np.zeros((8, 4)), extremes, triangles, title="t")
+
+
+@pytest.mark.parametrize("number, name, title", [
+    (1, "jaw open/close", "component 1: jaw open/close"),
+    (3, "c3", "component 3"),
+    (4, "component 4", "component 4"),
+    (2, "c3", "component 2: c3"),
+])
+def test_row_titles_number_each_component_and_name_guided_ones(number, name, title):
+    assert row_title(number, name) == title
+
+
+@pytest.mark.parametrize("alignment, origin", [
+    ({"method": "kabsch", "reference_markers": ["<img src=x onerror=alert(1)>", "*RT* MP", "`x <javascript:y>`_", "a\\b"]},
+     "the centroid of the head reference markers (<img src=x onerror=alert(1)>, *RT* MP, `x <javascript:y>`_, a\\b) in the neutral face."),
+    ({"method": "none", "reference_markers": ["RTMP"]}, "the centroid of all markers of the neutral face"),
+    ({"method": "kabsch", "reference_markers": []}, "the centroid of all markers of the neutral face"),
+])
+def test_the_figure_3_caption_names_the_origin_as_text(alignment, origin):
+    """The caption rendered as Snakemake renders it: Jinja, then docutils to HTML."""
+    from html.parser import HTMLParser
+    from pathlib import Path
+
+    from docutils.core import publish_parts
+    from jinja2 import Environment
+
+    template = (Path(__file__).resolve().parents[2] / "workflow/report/fig3_extremes.rst").read_text()
+    config = {"alignment": alignment, "figures": {"extreme_components": 5}}
+    text = Environment(trim_blocks=True, lstrip_blocks=True).from_string(template).render(
+        snakemake=type("Snakemake", (), {"config": config}))
+    tags, words = [], []
+    parser = HTMLParser()
+    parser.handle_starttag = lambda tag, attrs: tags.append(tag)
+    parser.handle_data = words.append
+    parser.feed(publish_parts(text, writer="html")["body"])
+    assert tags == ["p"]
+    assert origin in " ".join("".join(words).split())
 
 
 def extremes_input_2d():
@@ -359,27 +498,31 @@ def extremes_input_2d():
 
 def test_extremes_of_2d_data_draw_one_midsagittal_panel_per_row():
     neutral, extremes, triangles = extremes_input_2d()
-    figure = plot_extremes(neutral, extremes, triangles, title="EMA model")
+    figure = plot_extremes(neutral, extremes, triangles, title="EMA model", markers=EMA_MARKERS)
     assert len(figure.axes) == len(extremes)
     edges = mesh_edges(triangles)
+    origin = neutral.mean(axis=0)  # head-corrected EMA without reference markers: the neutral face's centroid
     for row, (name, low, high) in enumerate(extremes):
         axes = figure.axes[row]
-        collections = {collection.get_label(): collection for collection in axes.collections}
+        collections = collections_by_label(axes)
         for label, points in (("minimum score", low), ("maximum score", high), ("neutral", neutral)):
-            np.testing.assert_allclose(np.array(collections[label].get_segments()), points[edges], atol=ATOL)
-        markers = {line.get_label(): line for line in axes.get_lines()}
+            np.testing.assert_allclose(np.array(collections[label].get_segments()), (points - origin)[edges],
+                                       atol=ATOL)
+        lines = marker_lines(axes)
         for label, points in (("_minimum score markers", low), ("_maximum score markers", high)):
-            np.testing.assert_allclose(markers[label].get_xdata(), points[:, 0], atol=ATOL)
-            np.testing.assert_allclose(markers[label].get_ydata(), points[:, 1], atol=ATOL)
-        assert name in [text.get_text() for text in axes.texts]
-        assert axes.get_ylabel() == "vertical (mm)"
+            np.testing.assert_allclose(lines[label].get_xdata(), points[:, 0] - origin[0], atol=ATOL)
+            np.testing.assert_allclose(lines[label].get_ydata(), points[:, 1] - origin[1], atol=ATOL)
+        assert figure.subfigs[row].get_suptitle() == f"component {row + 1}: {name}"
+        assert axes.get_title() == "midsagittal"
+        assert (axes.get_xlabel(), axes.get_ylabel()) == ("anterior (mm)", "vertical (mm)")
         assert axes.get_aspect() == 1.0
-    assert figure.axes[0].get_title() == "midsagittal"
-    assert [axes.get_xlabel() for axes in figure.axes] == ["", "", "anterior (mm)"]
     # The same limits in every row, so movements compare between rows.
     assert len({(axes.get_xlim(), axes.get_ylim()) for axes in figure.axes}) == 1
-    assert legend_texts(figure) == ["neutral", "minimum score", "maximum score"]
+    assert legend_texts(figure) == ["minimum score", "maximum score", "neutral (every score zero)"]
+    assert "no head reference markers" in origin_note(figure)
     assert figure.get_suptitle() == "EMA model"
+    labelled = plot_extremes(neutral, extremes, triangles, title="EMA model", markers=EMA_MARKERS, labels=True)
+    assert all([text.get_text() for text in axes.texts] == EMA_MARKERS for axes in labelled.axes)
 
 
 def test_extremes_of_2d_data_refuse_3d_extremes():
@@ -796,6 +939,23 @@ def test_marker_error_map_labels_are_clear_of_every_other_circle(sample):
     assert {"RMC", "LLL"} <= {text.get_text() for text in figure.axes[0].texts} or sample == "small face"
 
 
+SIMULATED_REFERENCE = ["RTMP", "LTMP", "FHC", "NSR"]
+
+
+def _simulated_extremes():
+    """The simulated speaker's face moved by six made-up components named as the paper's guides."""
+    positions, _, names = _simulated_face()
+    rng = np.random.default_rng(11)
+    guides = ["jaw open/close", "lip spread/round", "jaw retract/advance", "tongue root lift/drop",
+              "lip open/close", "jaw shift left/right"]
+    moving = np.array([name not in SIMULATED_REFERENCE for name in names])
+    extremes = []
+    for number, guide in enumerate(guides):
+        move = rng.normal(scale=6.0 / (number + 1), size=positions.shape) * moving[:, None]
+        extremes.append((guide, positions - move, positions + 0.7 * move))
+    return positions, extremes, face_mesh(positions[:, [0, 2]])
+
+
 def _figures_the_workflow_draws():
     metrics = metrics_table()
     neutral, extremes, triangles = extremes_input()
@@ -809,7 +969,17 @@ def _figures_the_workflow_draws():
         "fig1 marker layout": lambda: plot_marker_layout(FACE, MARKERS, REFERENCE),
         "fig1 marker layout 2-D": lambda: plot_marker_layout(EMA_POSITIONS, EMA_MARKERS, ["UI"]),
         "fig3 extremes": lambda: plot_extremes(neutral, extremes, triangles, title="gnoME: extremes"),
+        "fig3 extremes labelled": lambda: plot_extremes(
+            neutral, extremes, triangles, title="gnoME: extremes", markers=MARKERS, reference_markers=REFERENCE,
+            labels=True),
+        "fig3 extremes 6 components": lambda: plot_extremes(*_simulated_extremes(), title="guided-cubic: extreme positions",
+                                                            markers=names, reference_markers=SIMULATED_REFERENCE),
+        "fig3 extremes 6 components labelled": lambda: plot_extremes(
+            *_simulated_extremes(), title="guided-cubic: extreme positions", markers=names,
+            reference_markers=SIMULATED_REFERENCE, labels=True),
         "fig3 extremes 2-D": lambda: plot_extremes(neutral_2d, extremes_2d, triangles_2d, title="EMA"),
+        "fig3 extremes 2-D labelled": lambda: plot_extremes(neutral_2d, extremes_2d, triangles_2d, title="EMA",
+                                                            markers=EMA_MARKERS, labels=True),
         "fig4 variance explained": lambda: plot_cumulative_variance(metrics),
         "fig5 component variance": lambda: plot_component_variance(metrics),
         "fig6 relative variance": lambda: plot_relative_variance(metrics),

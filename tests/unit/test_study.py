@@ -8,10 +8,12 @@ import pandas as pd
 import pytest
 import yaml
 
-from gnome.claims import paper_claims
-from gnome.evaluate import match_truth, model_metrics, truth_correlations, with_shares
+from gnome.claim_numbers import session_identity
+from gnome.claims import heldout_claims, paper_claims
+from gnome.evaluate import match_truth, model_metrics, truth_correlations
 from gnome.folds import make_folds
 from gnome.specs import MODEL_KINDS, fit_study_model
+from gnome.synth import SPEAKERS
 from gnome.validation import evaluate_combination
 
 REPO = Path(__file__).resolve().parents[2]
@@ -48,9 +50,18 @@ def test_cleaning_arrives_at_the_studys_27_markers_and_27_vcvs(study):
     assert set(session.selection.dropped_markers) == {"RFH", "LNOS", "RJWA"}
 
 
-def test_head_alignment_leaves_only_marker_noise(study):
-    # 0.15 mm noise on 4 markers x 3 axes, 6 parameters fitted: RMS distance about 0.15 * sqrt(1.5).
-    expected = CONFIG["simulation"]["noise_mm"] * np.sqrt(3 * 6 / 12)
+def test_head_alignment_leaves_only_the_reference_markers_own_motion(study):
+    # Each reference marker moves on the skull by noise, slow jitter and its small share of the
+    # skin motion (none of these on the easy speaker); 4 markers x 3 axes with 6 parameters
+    # fitted leave half of that variance: RMS distance about sqrt(mean of 3 sd^2 / 2).
+    speaker = SPEAKERS[CONFIG["simulation"]["speaker"]]
+    amplitude = speaker.skin.amplitude_mm if speaker.skin else (0.0, 0.0, 0.0)
+    variance = [
+        sum((a * (speaker.skin.mobility[m] if speaker.skin else 0.0)) ** 2 for a in amplitude)
+        + 3 * (speaker.wobble_mm**2 + CONFIG["simulation"]["noise_mm"] ** 2)
+        for m in CONFIG["alignment"]["reference_markers"]
+    ]
+    expected = np.sqrt(np.mean(variance) * 6 / 12)
     assert np.median(study["residual"]) == pytest.approx(expected, rel=0.15)
 
 
@@ -75,8 +86,17 @@ def test_plain_linear_is_pca_on_the_simulated_speaker(study):
     assert set(MODEL_KINDS) == set(CONFIG["models"])
 
 
+def verdict(holds, fails_at):
+    """A claims table cell: yes, no (with the components where it fails), or not possible."""
+    if str(holds) == "True":
+        return "yes"
+    if str(holds) == "False":
+        return f"no (fails at {fails_at})" if fails_at else "no"
+    return str(holds)
+
+
 def results_table(metrics, claims):
-    """The README's table of results: one row per model at 6 components, and the claims."""
+    """The README's table of results: one row per model at 6 components, and one row per claim."""
     lines = [
         "| model | variance explained | mean marker error (mm) | held out: variance explained | held out: error (mm) |",
         "|---|---|---|---|---|",
@@ -86,9 +106,12 @@ def results_table(metrics, claims):
             f"| {row.model} | {100 * row.variance_explained:.2f} % | {row.mean_marker_error_mm:.3f} "
             f"| {100 * row.heldout_variance_explained:.2f} % | {row.heldout_mean_marker_error_mm:.3f} |"
         )
-    lines += ["", "| claim | holds in sample | holds held out |", "|---|---|---|"]
+    lines += ["", "| paper | claim | components | holds in sample | holds held out |", "|---|---|---|---|---|"]
     for row in claims.itertuples():
-        lines.append(f"| {row.statement} | {'yes' if row.holds else 'no'} | {'yes' if row.heldout_holds else 'no'} |")
+        lines.append(
+            f"| {row.source} | {row.statement} | {row.checked_components} | {verdict(row.holds, row.fails_at)} "
+            f"| {verdict(row.heldout_holds, row.heldout_fails_at)} |"
+        )
     return "\n".join(lines)
 
 
@@ -106,12 +129,13 @@ def test_the_readme_shows_the_numbers_this_code_computes(study):
         heldout.append(per_fold)
     metrics = pd.concat(tables, ignore_index=True)
     np.testing.assert_allclose(metrics["variance_explained"], study["metrics"]["variance_explained"], rtol=1e-12)
-    options = dict(components=6, tolerance=CONFIG["claims"]["variance_tolerance"])
-    claims = paper_claims(metrics, **options)
-    held = paper_claims(
-        pd.concat([with_shares(t[t["fold"] == "pooled"]) for t in heldout], ignore_index=True), **options
+    truth, articulators = study["truth"]
+    models = study["models"]
+    identity = session_identity(
+        study["aligned"], models["plain-linear"], models["guided-linear"], truth[articulators], settings=CONFIG["claims"]
     )
-    claims["heldout_holds"] = held["holds"].to_numpy()
+    claims = paper_claims(metrics, identity=identity, settings=CONFIG["claims"])
+    claims = heldout_claims(claims, pd.concat(heldout, ignore_index=True), None, settings=CONFIG["claims"])
     study = {**study, "metrics": metrics}
     readme = (REPO / "README.md").read_text()
     shown = re.search(r"<!-- results:start -->\n(.*?)\n<!-- results:end -->", readme, re.S)

@@ -390,11 +390,12 @@ def frames_summary(frames) -> pd.DataFrame:
 
 
 def claims_summary(claims: pd.DataFrame) -> pd.DataFrame:
-    """The claims (``evaluation/claims.csv``) in short: statement, whether it holds in sample and
-    held out (when the table has it), and the numbers behind it."""
+    """The claims (``evaluation/claims.csv``) in short: where in the paper (when the table has it),
+    statement, whether it holds in sample (and at which components it fails) and held out (when
+    the table has these), and the numbers behind it."""
     _require(claims, ["statement", "holds", "numbers"], "claims")
-    columns = ["statement", "holds"] + [c for c in ("heldout_holds", "share_holds") if c in claims.columns]
-    return claims[columns + ["numbers"]].reset_index(drop=True)
+    shown = ("source", "statement", "checked_components", "holds", "fails_at", "heldout_holds", "share_holds", "numbers")
+    return claims[[c for c in shown if c in claims.columns]].reset_index(drop=True)
 
 
 def ground_truth_summary(ground_truth: pd.DataFrame) -> pd.DataFrame:

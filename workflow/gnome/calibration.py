@@ -25,6 +25,7 @@ import pandas as pd
 import yaml
 
 from .alignment import align_frames
+from .claim_numbers import PAPER_RELATIVE_VARIANCE as PAPER_SHARES
 from .clean import clean_session
 from .config import cleaning_arguments, load_config
 from .specs import fit_study_model
@@ -33,7 +34,7 @@ from .synth import SPEAKERS, simulate_corpus
 __all__ = ["PAPER_RELATIVE_VARIANCE", "TOLERANCE", "calibration_table", "main", "study_relative_variance"]
 
 #: Plain PCA's share of the remaining variance per component in the paper (Figure 6), 0..1.
-PAPER_RELATIVE_VARIANCE: tuple[float, ...] = (0.60, 0.60, 0.34, 0.25, 0.25, 0.25)
+PAPER_RELATIVE_VARIANCE: tuple[float, ...] = tuple(PAPER_SHARES.values())
 
 #: How far a reached share may lie from its target (a fraction: 0.05 is 5 percentage points).
 TOLERANCE = 0.05

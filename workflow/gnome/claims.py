@@ -1,226 +1,471 @@
-"""The paper's claims about its four models: checked on metrics, their margins, held out.
+"""The paper's claims about its four models, one row per statement of its text.
 
-:func:`paper_claims` checks each claim on the in-sample metrics of
-:func:`gnome.evaluate.model_metrics`; :data:`CLAIM_MARGINS` and
-:func:`claim_margins` summarise each claim by one scalar that is positive when it
-holds (what the bootstrap of :mod:`gnome.bootstrap` resamples);
-:func:`heldout_claims` adds the held-out version of every claim and its interval.
+Each claim of :data:`CLAIMS` is a statement of the paper with its words, where it stands
+(section or figure), the components it speaks of (``1-6`` where the paper says "each of the
+first six") and a *margin*: one scalar that is positive (or zero, where a tolerance or a
+threshold allows equality) exactly when the claim holds.  A claim over several components
+holds when it holds at each of them, so its margin is the smallest of its per-component
+terms.  The margins are computed from :class:`gnome.claim_numbers.ClaimNumbers`: per model the cumulative
+variance explained and the mean marker error after 1..K components, and the correlations
+of plain PCA's first two components with the articulators (:class:`gnome.claim_numbers.Identity`).
+
+:func:`paper_claims` checks every claim on in-sample metrics; :func:`heldout_claims` adds
+the same claims on the pooled held-out measures and the bootstrap intervals of
+:mod:`gnome.bootstrap`, which resamples :func:`claim_margins`.  A claim that needs more
+components than the claims are checked with (``claims.components``) checks the part of its
+range that exists, or is reported as not possible with the reason; nothing is forced.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numpy as np
 import pandas as pd
 
+from .claim_numbers import (
+    CLAIM_MODELS,
+    GUIDED_MODELS,
+    PAPER_RELATIVE_VARIANCE,
+    ClaimSettings,
+    numbers_from_metrics,
+)
 from .evaluate import with_shares
 from .folds import NOT_POSSIBLE
-from .specs import MODEL_KINDS
 
 
-def _value(metrics, model, components, column):
-    rows = metrics[(metrics["model"] == model) & (metrics["components"] == components)]
-    if len(rows) != 1:
-        raise ValueError(f"metrics have no single row for model {model!r} with {components} components")
-    return float(rows[column].iloc[0])
 
 
-def paper_claims(metrics, *, components=6, tolerance=0.02, relative_threshold=0.5):
-    """The paper's claims about its four models, each checked on ``metrics``.
+@dataclass(frozen=True)
+class Claim:
+    """One statement of the paper, and how its margin is computed.
 
-    Returns a DataFrame with one row per claim: ``claim`` (an id), ``statement``,
-    ``components``, ``numbers`` (the values behind it, as text), ``tolerance``
-    and ``holds`` (bool).  Nothing is forced: a claim that fails is reported
-    as failing.
+    components : the components the paper speaks of
+    needs : how many of them must exist for any check (all of them when the statement
+        compares two components); with fewer the claim is not possible
+    terms : callable(numbers, settings, checked) -> list of (label, value): the per-component
+        terms whose minimum is the margin
+    describe : callable(numbers, checked) -> the numbers behind the claim, as text
+    tolerance_key : the key of config ``claims:`` that sets the tolerance or threshold, or ""
+    allows_zero : the claim also holds at margin 0 (a tolerance or threshold reached exactly)
+    needs_scores : the claim needs component scores (:class:`gnome.claim_numbers.Identity`), which the held-out
+        measures do not keep
+    compares : the claim compares its components with each other (shown as ``5, 6``, not a range)
     """
-    needed = {"plain-linear", "guided-linear", "plain-cubic", "guided-cubic"}
-    missing = needed - set(metrics["model"])
-    if missing:
-        raise ValueError(f"claims need the four models of the study; missing: {sorted(missing)}")
-    k = components
-    ve = {m: _value(metrics, m, k, "variance_explained") for m in sorted(needed)}
-    err = {m: _value(metrics, m, k, "mean_marker_error_mm") for m in sorted(needed)}
 
-    def fmt(values, unit=""):
-        return "; ".join(f"{m} {v:.4f}{unit}" for m, v in values.items())
+    claim: str
+    source: str
+    quote: str
+    statement: str
+    components: tuple
+    needs: int
+    unit: str
+    definition: str
+    terms: object
+    describe: object
+    tolerance_key: str = ""
+    allows_zero: bool = False
+    needs_scores: bool = False
+    compares: bool = False
 
-    rows = [
-        {
-            "claim": "guided_linear_explains_least",
-            "statement": "guided linear explains the least variance of the four models",
-            "numbers": "variance explained: " + fmt(ve),
-            "tolerance": 0.0,
-            "holds": all(ve["guided-linear"] < v for m, v in ve.items() if m != "guided-linear"),
-        },
-        {
-            "claim": "plain_cubic_explains_most",
-            "statement": "plain cubic explains the most variance of the four models",
-            "numbers": "variance explained: " + fmt(ve),
-            "tolerance": 0.0,
-            "holds": all(ve["plain-cubic"] > v for m, v in ve.items() if m != "plain-cubic"),
-        },
-        {
-            "claim": "guided_cubic_explains_about_as_much_as_plain_linear",
-            "statement": "guided cubic explains about as much variance as plain linear (PCA)",
-            "numbers": f"guided-cubic {ve['guided-cubic']:.4f}; plain-linear {ve['plain-linear']:.4f}; "
-            f"difference {ve['guided-cubic'] - ve['plain-linear']:+.4f}",
-            "tolerance": tolerance,
-            "holds": abs(ve["guided-cubic"] - ve["plain-linear"]) <= tolerance,
-        },
-        {
-            "claim": "cubic_beats_linear_error_guided",
-            "statement": "guided cubic has a lower mean marker error than guided linear",
-            "numbers": f"mean marker error: guided-cubic {err['guided-cubic']:.4f} mm; "
-            f"guided-linear {err['guided-linear']:.4f} mm",
-            "tolerance": 0.0,
-            "holds": err["guided-cubic"] < err["guided-linear"],
-        },
-        {
-            "claim": "cubic_beats_linear_error_plain",
-            "statement": "plain cubic has a lower mean marker error than plain linear",
-            "numbers": f"mean marker error: plain-cubic {err['plain-cubic']:.4f} mm; "
-            f"plain-linear {err['plain-linear']:.4f} mm",
-            "tolerance": 0.0,
-            "holds": err["plain-cubic"] < err["plain-linear"],
-        },
-        {
-            "claim": "guided_cubic_lower_error_than_plain_linear",
-            "statement": "guided cubic reconstructs the markers more accurately than plain linear (PCA)",
-            "numbers": f"mean marker error: guided-cubic {err['guided-cubic']:.4f} mm; "
-            f"plain-linear {err['plain-linear']:.4f} mm",
-            "tolerance": 0.0,
-            "holds": err["guided-cubic"] < err["plain-linear"],
-        },
+
+def _pct(value):
+    return f"{100 * value:.2f}" if np.isfinite(value) else "nan"
+
+
+def _mm(value):
+    return f"{value:.4f}" if np.isfinite(value) else "nan"
+
+
+def _per_k(numbers, checked, models, kind):
+    """``k=1: plain-linear 60.50, ...; k=2: ...`` for the variance explained (%) or the error (mm)."""
+    table = numbers.variance_explained if kind == "ve" else numbers.error
+    fmt = _pct if kind == "ve" else _mm
+    head = "variance explained (%)" if kind == "ve" else "mean marker error (mm)"
+    parts = [f"k={k}: " + ", ".join(f"{m} {fmt(table[m][k - 1])}" for m in models) for k in checked]
+    return f"{head}: " + "; ".join(parts)
+
+
+def _ordering(best, kind, higher):
+    """Terms of "``best`` has the highest (``higher``) or lowest value of the four models at each k"."""
+
+    def terms(numbers, settings, checked):
+        table = numbers.variance_explained if kind == "ve" else numbers.error
+        sign = 1.0 if higher else -1.0
+        return [
+            (str(k), min(sign * (table[best][k - 1] - table[m][k - 1]) for m in CLAIM_MODELS if m != best))
+            for k in checked
+        ]
+
+    return terms
+
+
+def _about_equal(numbers, settings, checked):
+    ve = numbers.variance_explained
+    return [
+        (str(k), settings.variance_tolerance - abs(ve["guided-cubic"][k - 1] - ve["plain-linear"][k - 1]))
+        for k in checked
     ]
-    for model in ("plain-linear", "guided-linear", "plain-cubic", "guided-cubic"):
-        shares = [_value(metrics, model, c, "relative_variance") for c in (1, 2)]
+
+
+def _lower_error(better, worse):
+    def terms(numbers, settings, checked):
+        err = numbers.error
+        return [(str(k), err[worse][k - 1] - err[better][k - 1]) for k in checked]
+
+    def describe(numbers, checked):
+        return _per_k(numbers, checked, (better, worse), "err")
+
+    return terms, describe
+
+
+def _descending(numbers, settings, checked):
+    terms = []
+    for k in checked[:-1]:
+        terms.append(
+            (f"{k}>{k + 1}",
+             min(numbers.component_variance(m)[k - 1] - numbers.component_variance(m)[k] for m in GUIDED_MODELS))
+        )
+    return terms
+
+
+def _component_shares(numbers, checked):
+    parts = [
+        f"{m} " + ", ".join(f"{k}: {_pct(numbers.component_variance(m)[k - 1])}" for k in checked) for m in GUIDED_MODELS
+    ]
+    return "variance of each component (% of the original): " + "; ".join(parts)
+
+
+def _six_over_five(numbers, settings, checked):
+    cv = {m: numbers.component_variance(m) for m in GUIDED_MODELS}
+    return [("6>5", min(cv[m][5] - cv[m][4] for m in GUIDED_MODELS))]
+
+
+def _near_paper(numbers, settings, checked):
+    relative = numbers.relative_variance("plain-linear")
+    return [
+        (str(k), settings.relative_variance_tolerance - abs(relative[k - 1] - PAPER_RELATIVE_VARIANCE[k]))
+        for k in checked
+    ]
+
+
+def _relative_of_pca(numbers, checked):
+    relative = numbers.relative_variance("plain-linear")
+    return "plain-linear relative variance (%): " + ", ".join(
+        f"{k}: {_pct(relative[k - 1])} (paper about {100 * PAPER_RELATIVE_VARIANCE[k]:.0f})" for k in checked
+    )
+
+
+def _over_half(numbers, settings, checked):
+    return [
+        (str(k), min(numbers.relative_variance(m)[k - 1] for m in CLAIM_MODELS) - settings.relative_variance_threshold)
+        for k in checked
+    ]
+
+
+def _relative_of_all(numbers, checked):
+    return "relative variance (%): " + "; ".join(
+        f"{m} " + ", ".join(f"{k}: {_pct(numbers.relative_variance(m)[k - 1])}" for k in checked) for m in CLAIM_MODELS
+    )
+
+
+def _identity(numbers, settings, checked):
+    identity = numbers.identity
+    terms = []
+    for k in checked:
+        r = abs(identity.r[k - 1])
+        other = abs(identity.other_r[k - 1]) if np.isfinite(identity.other_r[k - 1]) else 0.0
+        terms.append((str(k), min(r - settings.identity_correlation, r - other)))
+    return terms
+
+
+def _identity_text(numbers, checked):
+    identity = numbers.identity
+    parts = []
+    for k in checked:
+        part = f"component {k}: r = {identity.r[k - 1]:+.3f} with {identity.targets[k - 1]}"
+        if identity.other[k - 1]:
+            part += f", next {identity.other[k - 1]} r = {identity.other_r[k - 1]:+.3f}"
+        parts.append(part)
+    return f"plain-linear against the {identity.source}: " + "; ".join(parts)
+
+
+_FIGURE4 = (
+    'guided linear worst, plain cubic best, and guided cubic about equal to plain PCA '
+    '"with respect to each of the first six components"'
+)
+_SECTION41 = (
+    "for the guided procedures, components still come in descending order of the variance they explain "
+    "for the first five"
+)
+_FIGURE5 = (
+    "in the guided analyses component 6 explains more variance than component 5 (the experimenter "
+    "preferred lip open/close as fifth although it explained less)"
+)
+_FIGURE6 = (
+    "each of the first two components explains nearly 60 % of the then remaining variance, the third "
+    "about 34 %, the others about 25 %"
+)
+_FIGURE7 = (
+    "the plain models are more accurate than their guided counterparts, cubic more than linear, guided "
+    "cubic more than plain linear, for 1 to 6 components"
+)
+_SECTION33 = (
+    "the first two components of the plain PCA are already mainly jaw opening and lip spreading/rounding"
+)
+
+_VE = "variance explained (fraction)"
+_SIX = (1, 2, 3, 4, 5, 6)
+
+
+def _claims():
+    rows = [
+        Claim(
+            "guided_linear_explains_least", "Section 5 / Figure 4", _FIGURE4,
+            "guided linear explains less variance than each of the other three models, at each number of components",
+            _SIX, 1, _VE, "min over k and over the other models of VE_k(other) - VE_k(guided-linear); holds if > 0",
+            _ordering("guided-linear", "ve", False), lambda n, c: _per_k(n, c, CLAIM_MODELS, "ve"),
+        ),
+        Claim(
+            "plain_cubic_explains_most", "Section 5 / Figure 4", _FIGURE4,
+            "plain cubic explains more variance than each of the other three models, at each number of components",
+            _SIX, 1, _VE, "min over k and over the other models of VE_k(plain-cubic) - VE_k(other); holds if > 0",
+            _ordering("plain-cubic", "ve", True), lambda n, c: _per_k(n, c, CLAIM_MODELS, "ve"),
+        ),
+        Claim(
+            "guided_cubic_explains_about_as_much_as_plain_linear", "Section 5 / Figure 4", _FIGURE4,
+            "guided cubic explains as much variance as plain linear (PCA) within the tolerance, at each number "
+            "of components",
+            _SIX, 1, _VE,
+            "min over k of variance_tolerance - abs(VE_k(guided-cubic) - VE_k(plain-linear)); holds if >= 0",
+            _about_equal, lambda n, c: _per_k(n, c, ("guided-cubic", "plain-linear"), "ve"),
+            tolerance_key="variance_tolerance", allows_zero=True,
+        ),
+        Claim(
+            "guided_components_descending_first_five", "Section 4.1 / Figure 5", _SECTION41,
+            "in both guided models each of components 1 to 4 explains more of the original variance than the next",
+            (1, 2, 3, 4, 5), 2, "variance of a component (fraction of the original)",
+            "min over the guided models and k = 1..4 of CV_k - CV_(k+1); holds if > 0",
+            _descending, _component_shares,
+        ),
+        Claim(
+            "guided_component_6_explains_more_than_5", "Section 4.1 / Figure 5", _FIGURE5,
+            "in both guided models component 6 explains more of the original variance than component 5",
+            (5, 6), 2, "variance of a component (fraction of the original)",
+            "min over the guided models of CV_6 - CV_5; holds if > 0",
+            _six_over_five, _component_shares, compares=True,
+        ),
+        Claim(
+            "relative_variance_first_two_nearly_60", "Figure 6", _FIGURE6,
+            "in plain PCA components 1 and 2 each explain 60 % of the then remaining variance, within the tolerance",
+            (1, 2), 1, "share of the remaining variance",
+            "min over k = 1, 2 of relative_variance_tolerance - abs(RV_k(plain-linear) - 0.60); holds if >= 0",
+            _near_paper, _relative_of_pca, tolerance_key="relative_variance_tolerance", allows_zero=True,
+        ),
+        Claim(
+            "relative_variance_third_about_34", "Figure 6", _FIGURE6,
+            "in plain PCA component 3 explains 34 % of the then remaining variance, within the tolerance",
+            (3,), 1, "share of the remaining variance",
+            "relative_variance_tolerance - abs(RV_3(plain-linear) - 0.34); holds if >= 0",
+            _near_paper, _relative_of_pca, tolerance_key="relative_variance_tolerance", allows_zero=True,
+        ),
+        Claim(
+            "relative_variance_others_about_25", "Figure 6", _FIGURE6,
+            "in plain PCA components 4 to 6 each explain 25 % of the then remaining variance, within the tolerance",
+            (4, 5, 6), 1, "share of the remaining variance",
+            "min over k = 4..6 of relative_variance_tolerance - abs(RV_k(plain-linear) - 0.25); holds if >= 0",
+            _near_paper, _relative_of_pca, tolerance_key="relative_variance_tolerance", allows_zero=True,
+        ),
+        Claim(
+            "first_two_components_half_remaining", "Figure 6", _FIGURE6,
+            "in each of the four models components 1 and 2 each explain at least the threshold share "
+            "(half) of the then remaining variance",
+            (1, 2), 1, "share of the remaining variance",
+            "min over the four models and k = 1, 2 of RV_k - relative_variance_threshold; holds if >= 0",
+            _over_half, _relative_of_all, tolerance_key="relative_variance_threshold", allows_zero=True,
+        ),
+    ]
+    for claim, better, worse, statement in (
+        ("plain_linear_more_accurate_than_guided_linear", "plain-linear", "guided-linear",
+         "plain linear has a lower mean marker error than guided linear"),
+        ("plain_cubic_more_accurate_than_guided_cubic", "plain-cubic", "guided-cubic",
+         "plain cubic has a lower mean marker error than guided cubic"),
+        ("cubic_beats_linear_error_plain", "plain-cubic", "plain-linear",
+         "plain cubic has a lower mean marker error than plain linear"),
+        ("cubic_beats_linear_error_guided", "guided-cubic", "guided-linear",
+         "guided cubic has a lower mean marker error than guided linear"),
+        ("guided_cubic_lower_error_than_plain_linear", "guided-cubic", "plain-linear",
+         "guided cubic has a lower mean marker error than plain linear (PCA)"),
+    ):
+        terms, describe = _lower_error(better, worse)
         rows.append(
-            {
-                "claim": f"first_two_components_half_remaining_{model}",
-                "statement": f"in {model}, components 1 and 2 each explain at least half of the then remaining variance",
-                "numbers": f"relative variance: component 1 {shares[0]:.4f}; component 2 {shares[1]:.4f}",
-                "tolerance": relative_threshold,
-                "holds": min(shares) >= relative_threshold,
-            }
+            Claim(
+                claim, "Figure 7", _FIGURE7, f"{statement}, at each number of components", _SIX, 1, "mm",
+                f"min over k of err_k({worse}) - err_k({better}); holds if > 0", terms, describe,
+            )
         )
-    table = pd.DataFrame(rows)
-    table.insert(2, "components", [k] * 6 + [2] * 4)
-    return table
-
-
-#: The four models the claims compare, in the order of :data:`gnome.specs.MODEL_KINDS`.
-CLAIM_MODELS = tuple(MODEL_KINDS)
-
-
-def _relative_claim(model):
-    return f"first_two_components_half_remaining_{model}"
-
-
-#: The scalar behind each claim of :func:`paper_claims`: its
-#: margin, positive (or zero, where the claim allows equality) when the claim
-#: holds.  VE is the variance explained and err the mean marker error at the
-#: compared number of components, rel_1 and rel_2 the relative variance of
-#: components 1 and 2.  claim -> (unit, definition, holds also at margin 0).
-CLAIM_MARGINS = {
-    "guided_linear_explains_least": (
-        "variance explained (fraction)",
-        "min over the other models of VE(other) - VE(guided-linear); holds if > 0",
-        False,
-    ),
-    "plain_cubic_explains_most": (
-        "variance explained (fraction)",
-        "min over the other models of VE(plain-cubic) - VE(other); holds if > 0",
-        False,
-    ),
-    "guided_cubic_explains_about_as_much_as_plain_linear": (
-        "variance explained (fraction)",
-        "tolerance - |VE(guided-cubic) - VE(plain-linear)|; holds if >= 0",
-        True,
-    ),
-    "cubic_beats_linear_error_guided": (
-        "mm",
-        "err(guided-linear) - err(guided-cubic); holds if > 0",
-        False,
-    ),
-    "cubic_beats_linear_error_plain": (
-        "mm",
-        "err(plain-linear) - err(plain-cubic); holds if > 0",
-        False,
-    ),
-    "guided_cubic_lower_error_than_plain_linear": (
-        "mm",
-        "err(plain-linear) - err(guided-cubic); holds if > 0",
-        False,
-    ),
-    **{
-        _relative_claim(model): (
-            "share of remaining variance",
-            f"min(rel_1, rel_2) of {model} - relative_threshold; holds if >= 0",
-            True,
+    rows.append(
+        Claim(
+            "plain_components_jaw_and_lips", "Section 3.3", _SECTION33,
+            "plain PCA's component 1 follows jaw opening and component 2 lip spreading/rounding: each correlates "
+            "with that articulator at least as strongly as the threshold, and more strongly than with any other",
+            (1, 2), 2, "absolute correlation",
+            "min over k = 1, 2 of min(abs(r_k) - identity_correlation, abs(r_k) - abs(r_k of the next articulator)); holds if >= 0",
+            _identity, _identity_text, tolerance_key="identity_correlation", allows_zero=True, needs_scores=True,
         )
-        for model in CLAIM_MODELS
-    },
-}
+    )
+    return tuple(rows)
 
 
-def margins_from_numbers(ve, err, relative, *, tolerance, relative_threshold):
-    """The margin of each claim (see :data:`CLAIM_MARGINS`) from per-model numbers.
+#: Every claim, in the order of the table.
+CLAIMS = _claims()
+CLAIM_IDS = tuple(claim.claim for claim in CLAIMS)
+_BY_ID = {claim.claim: claim for claim in CLAIMS}
 
-    ve, err : dict model -> variance explained and mean marker error at the compared k
-    relative : dict model -> (relative variance of component 1, of component 2)
-    """
-    gl, pc, gc, pl = "guided-linear", "plain-cubic", "guided-cubic", "plain-linear"
-    margins = {
-        "guided_linear_explains_least": min(ve[m] - ve[gl] for m in CLAIM_MODELS if m != gl),
-        "plain_cubic_explains_most": min(ve[pc] - ve[m] for m in CLAIM_MODELS if m != pc),
-        "guided_cubic_explains_about_as_much_as_plain_linear": tolerance - abs(ve[gc] - ve[pl]),
-        "cubic_beats_linear_error_guided": err[gl] - err[gc],
-        "cubic_beats_linear_error_plain": err[pl] - err[pc],
-        "guided_cubic_lower_error_than_plain_linear": err[pl] - err[gc],
-    }
-    for model in CLAIM_MODELS:
-        margins[_relative_claim(model)] = min(relative[model]) - relative_threshold
-    return margins
+
+def component_range(components, *, compares=False):
+    """``(1, 2, 3)`` -> ``"1-3"``, ``(3,)`` -> ``"3"``, ``()`` -> ``""``; ``compares``: ``(5, 6)`` -> ``"5, 6"``."""
+    components = list(components)
+    if not components:
+        return ""
+    if compares or len(components) == 1:
+        return ", ".join(str(k) for k in components)
+    return f"{components[0]}-{components[-1]}"
 
 
 def margin_holds(claim, margin):
-    return margin >= 0.0 if CLAIM_MARGINS[claim][2] else margin > 0.0
+    """Whether a claim holds at ``margin`` (NaN: it does not)."""
+    if not np.isfinite(margin):
+        return False
+    return bool(margin >= 0.0) if _BY_ID[claim].allows_zero else bool(margin > 0.0)
 
 
-def claim_margins(metrics, *, components=6, tolerance=0.02, relative_threshold=0.5):
-    """The margin by which each claim of :func:`paper_claims` holds on ``metrics``.
+def checked_components(claim, n_components):
+    """The components of ``claim`` that exist with ``n_components``, or None when too few do."""
+    checked = tuple(k for k in claim.components if k <= n_components)
+    return checked if len(checked) >= claim.needs else None
 
-    metrics : the table of :func:`gnome.evaluate.model_metrics` for the four
-        models of the study (column ``model``), as for ``paper_claims``.
 
-    Returns a DataFrame: ``claim``, ``unit``, ``definition`` (from
-    :data:`CLAIM_MARGINS`), ``margin`` and ``holds``, one row per claim in the
-    order of ``paper_claims``; ``holds`` is what ``paper_claims`` says.
+def _not_possible_reason(claim, numbers, n_components):
+    if checked_components(claim, n_components) is None:
+        needed = sorted(claim.components)[claim.needs - 1]
+        return (
+            f"{NOT_POSSIBLE}: needs {needed} components, the claims are checked with {n_components} "
+            "(claims.components)"
+        )
+    if claim.needs_scores:
+        if numbers.identity is None:
+            return f"{NOT_POSSIBLE}: no component scores were given to correlate"
+        if numbers.identity.reason:
+            return numbers.identity.reason
+    return ""
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    claim: Claim
+    checked: tuple
+    margin: float
+    holds: object
+    numbers: str
+    fails_at: str
+
+
+def claim_results(numbers, settings=None):
+    """Each claim of :data:`CLAIMS` evaluated on ``numbers``: a list of :class:`ClaimResult`.
+
+    ``holds`` is True or False, or ``"not possible"`` (and ``numbers`` the reason, the
+    margin NaN) when the claim cannot be checked.
     """
-    missing = sorted(set(CLAIM_MODELS) - set(metrics["model"]))
-    if missing:
-        raise ValueError(f"claims need the four models of the study; metrics lack: {missing}")
+    settings = ClaimSettings.of(settings)
+    n_components = min(numbers.n_components, settings.components)
+    results = []
+    for claim in CLAIMS:
+        reason = _not_possible_reason(claim, numbers, n_components)
+        if reason:
+            results.append(ClaimResult(claim, (), float("nan"), NOT_POSSIBLE, reason, ""))
+            continue
+        checked = checked_components(claim, n_components)
+        terms = claim.terms(numbers, settings, checked)
+        values = np.array([value for _, value in terms], dtype=np.float64)
+        margin = float(np.min(values)) if np.all(np.isfinite(values)) else float("nan")
+        fails = [label for label, value in terms if not margin_holds(claim.claim, value)]
+        results.append(
+            ClaimResult(
+                claim, checked, margin, margin_holds(claim.claim, margin), claim.describe(numbers, checked),
+                ", ".join(fails),
+            )
+        )
+    return results
 
-    def value(model, k, column):
-        rows = metrics[(metrics["model"] == model) & (metrics["components"] == k)]
-        if len(rows) != 1:
-            raise ValueError(f"metrics have no single row for model {model!r} with {k} components")
-        return float(rows[column].iloc[0])
 
-    ve = {m: value(m, components, "variance_explained") for m in CLAIM_MODELS}
-    err = {m: value(m, components, "mean_marker_error_mm") for m in CLAIM_MODELS}
-    relative = {m: (value(m, 1, "relative_variance"), value(m, 2, "relative_variance")) for m in CLAIM_MODELS}
-    margins = margins_from_numbers(ve, err, relative, tolerance=tolerance, relative_threshold=relative_threshold)
-    return pd.DataFrame(
-        [
+def claim_margins(numbers, settings=None):
+    """The margin of each claim on ``numbers``, in the order of :data:`CLAIMS` (NaN where not possible)."""
+    return np.array([result.margin for result in claim_results(numbers, settings)], dtype=np.float64)
+
+
+def _tolerance(claim, settings):
+    return getattr(settings, claim.tolerance_key) if claim.tolerance_key else 0.0
+
+
+#: Columns of :func:`paper_claims`.
+CLAIM_COLUMNS = (
+    "claim", "source", "quote", "statement", "components", "checked_components", "numbers", "tolerance",
+    "tolerance_key", "holds", "fails_at", "margin", "margin_unit", "margin_definition",
+)
+
+
+def paper_claims(metrics, *, identity=None, settings=None):
+    """The paper's claims, each checked on in-sample ``metrics``: one row per claim.
+
+    Parameters
+    ----------
+    metrics : DataFrame, :func:`gnome.evaluate.model_metrics` of the four models
+        (columns ``model``, ``components``, ``variance_explained``, ``mean_marker_error_mm``)
+    identity : :class:`gnome.claim_numbers.Identity` for Section 3.3's claim
+        (:func:`gnome.claim_numbers.session_identity`), or None
+        (the claim is then not possible)
+    settings : mapping like config ``claims:``, or :class:`gnome.claim_numbers.ClaimSettings`;
+        missing keys take :data:`gnome.claim_numbers.DEFAULT_SETTINGS`
+
+    Returns
+    -------
+    DataFrame with :data:`CLAIM_COLUMNS`: ``components`` is the range the paper speaks of and
+    ``checked_components`` the part of it checked (up to ``claims.components``); ``numbers``
+    the values behind the claim; ``tolerance`` the tolerance or threshold (0 for a strict
+    ordering) and ``tolerance_key`` its config key; ``holds`` True, False or "not possible"
+    (``numbers`` then gives the reason); ``fails_at`` the components (or pairs) at which it
+    fails; ``margin`` (see :data:`CLAIMS`), its unit and definition.  Nothing is forced: a
+    claim that fails is reported as failing.
+    """
+    settings = ClaimSettings.of(settings)
+    numbers = numbers_from_metrics(metrics, settings.components, identity=identity)
+    return _table(claim_results(numbers, settings), settings)
+
+
+def _table(results, settings):
+    rows = []
+    for result in results:
+        claim = result.claim
+        rows.append(
             {
-                "claim": claim,
-                "unit": CLAIM_MARGINS[claim][0],
-                "definition": CLAIM_MARGINS[claim][1],
-                "margin": margin,
-                "holds": margin_holds(claim, margin),
+                "claim": claim.claim,
+                "source": claim.source,
+                "quote": claim.quote,
+                "statement": claim.statement,
+                "components": component_range(claim.components, compares=claim.compares),
+                "checked_components": component_range(result.checked, compares=claim.compares),
+                "numbers": result.numbers,
+                "tolerance": _tolerance(claim, settings),
+                "tolerance_key": f"claims.{claim.tolerance_key}" if claim.tolerance_key else "",
+                "holds": result.holds,
+                "fails_at": result.fails_at,
+                "margin": result.margin,
+                "margin_unit": claim.unit,
+                "margin_definition": claim.definition,
             }
-            for claim, margin in margins.items()
-        ]
-    )
+        )
+    return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
 
 
 def _note(table):
@@ -231,38 +476,62 @@ def _note(table):
     return "; ".join(note for note in notes if note)
 
 
-def heldout_claims(claims, heldout, bootstrap, *, components=6, tolerance=0.02, relative_threshold=0.5):
+#: Why a claim that needs component scores is not checked on the held-out measures.
+HELDOUT_SCORES_REASON = (
+    f"{NOT_POSSIBLE}: the held-out evaluation keeps each model's measures, not the component scores "
+    "that the correlations need"
+)
+
+
+def heldout_claims(claims, heldout, bootstrap, *, settings=None):
     """The claims table with the held-out version of every claim and its bootstrap interval.
 
     claims : :func:`paper_claims` on the in-sample metrics
-    heldout : per-fold held-out measures of the four models (column ``model``;
-        fold ``"pooled"`` rows are used), as :func:`gnome.validation.validate_session`
-        gives them (``heldout.csv``), optionally with ``n_folds`` and ``note``
-    bootstrap : :func:`gnome.bootstrap.bootstrap_claims`, optionally with ``note``
-    Adds ``heldout_numbers`` and ``heldout_holds`` (the claim checked on the pooled
-    held-out measures; component shares derived from the cumulative variance
-    explained), ``heldout_note`` (how the session was split), ``margin``,
-    ``margin_p2_5``, ``margin_p97_5``, ``share_holds``, ``bootstrap_n_boot`` and
-    ``bootstrap_note``.  When the held-out table has no folds (``n_folds`` 0: a
-    session of one utterance), ``heldout_holds`` is ``"not possible"`` and
-    ``heldout_numbers`` the reason; the in-sample columns are as always.
+    heldout : per-fold held-out measures of the four models (column ``model``; fold
+        ``"pooled"`` rows are used), as :func:`gnome.validation.validate_session` gives them
+        (``heldout.csv``), optionally with ``n_folds`` and ``note``
+    bootstrap : :func:`gnome.bootstrap.bootstrap_claims`, optionally with ``note``, or None
+        (the table then has no bootstrap columns)
+    settings : as for :func:`paper_claims`
+
+    Adds ``heldout_numbers``, ``heldout_holds``, ``heldout_fails_at`` and
+    ``heldout_margin`` (each claim checked on the pooled held-out measures, component
+    shares derived from the cumulative variance explained), ``heldout_note`` (how the
+    session was split), ``margin_p2_5``, ``margin_p97_5``, ``share_holds``,
+    ``bootstrap_n_boot`` and ``bootstrap_note``.  Held out, a claim is ``"not possible"``
+    with the reason in ``heldout_numbers`` when the session has no folds (``n_folds`` 0: one
+    utterance), when it needs component scores (Section 3.3's), or when it is not possible
+    in sample.
     """
+    settings = ClaimSettings.of(settings)
     out = claims.copy()
     note = _note(heldout)
     no_folds = "n_folds" in heldout.columns and bool((pd.to_numeric(heldout["n_folds"]) == 0).all())
     if no_folds:
-        out["heldout_numbers"] = note or f"{NOT_POSSIBLE}: the held-out table has no folds"
-        out["heldout_holds"] = NOT_POSSIBLE
+        reason = note or f"{NOT_POSSIBLE}: the held-out table has no folds"
+        held = {claim: (reason, NOT_POSSIBLE, "", float("nan")) for claim in out["claim"]}
     else:
         pooled = heldout[heldout["fold"].astype(str) == "pooled"]
         table = pd.concat([with_shares(rows) for _, rows in pooled.groupby("model", sort=False)], ignore_index=True)
-        held = paper_claims(table, components=components, tolerance=tolerance, relative_threshold=relative_threshold)
-        held = held.set_index("claim")
-        out["heldout_numbers"] = out["claim"].map(held["numbers"])
-        out["heldout_holds"] = out["claim"].map(held["holds"])
+        numbers = numbers_from_metrics(table, settings.components, context="the pooled held-out measures")
+        held = {}
+        for result in claim_results(numbers, settings):
+            if result.claim.needs_scores:
+                held[result.claim.claim] = (HELDOUT_SCORES_REASON, NOT_POSSIBLE, "", float("nan"))
+            else:
+                held[result.claim.claim] = (result.numbers, result.holds, result.fails_at, result.margin)
+    for position, column in enumerate(("heldout_numbers", "heldout_holds", "heldout_fails_at", "heldout_margin")):
+        out[column] = [held[claim][position] for claim in out["claim"]]
     out["heldout_note"] = note
+    if bootstrap is None:
+        return out
     intervals = bootstrap.set_index("claim")
-    for column in ("margin", "margin_p2_5", "margin_p97_5", "share_holds", "n_boot"):
+    for column in ("margin_p2_5", "margin_p97_5", "share_holds", "n_boot"):
         out[f"bootstrap_{column}" if column == "n_boot" else column] = out["claim"].map(intervals[column])
     out["bootstrap_note"] = _note(bootstrap)
     return out
+
+
+def count_holding(values):
+    """How many of ``values`` (a ``holds`` column, read back as text or as it was written) say True."""
+    return int(sum(str(value).strip().lower() == "true" for value in values))

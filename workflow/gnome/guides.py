@@ -43,6 +43,8 @@ __all__ = [
     "SHARE_COLUMNS",
     "SUGGESTION_COLUMNS",
     "SUGGEST_METHODS",
+    "candidate_pool",
+    "candidate_shares",
     "guide_set_from_order",
     "order_guides",
     "suggest_guides",
@@ -91,11 +93,12 @@ def _check_count(value, name):
     return int(value)
 
 
-def _check_candidates(candidates, markers, n_dims):
+def candidate_pool(candidates, markers, *, n_dims=3, label="candidate"):
     """The pool as a list of (name, marker list, axes or None, guide columns), in the given order.
 
     A candidate is ``{"markers": [...], "axes": "yz"}`` (axes optional) or, for
-    short, a list of marker names.
+    short, a list of marker names.  Messages name a candidate as
+    ``f"{label} {name!r}"``, e.g. ``label="config guide_candidates, candidate"``.
     """
     if not isinstance(candidates, Mapping) or not candidates:
         raise ValueError(
@@ -103,7 +106,7 @@ def _check_candidates(candidates, markers, n_dims):
         )
     pool = []
     for name, spec in candidates.items():
-        context = f"candidate {name!r}"
+        context = f"{label} {name!r}"
         if isinstance(spec, Mapping):
             unknown = sorted(set(spec) - {"markers", "axes", "name"})
             if unknown:
@@ -129,6 +132,29 @@ def _component_on(residual, columns, *, degree, name):
     """One guided component fitted on ``residual``: (model, share of the residual it explains)."""
     model = Model(1, degree=degree, guides=[columns], component_names=[name]).fit(residual)
     return model, float(model.variance_explained_[0])
+
+
+def candidate_shares(residual, pool, *, degree, total):
+    """The component each candidate of ``pool`` would guide on ``residual``, and its share.
+
+    residual : ndarray, shape (n_frames, n_vars), the data left by the components before
+    pool : list of (name, markers, axes, guide columns), as :func:`candidate_pool` gives it
+    degree : int, the degree of each component's regression
+    total : float, the sum of squares of the centred data: a candidate whose guide
+        columns keep no more than ``NO_VARIANCE_SHARE`` of it has nothing left to guide
+
+    Returns a list, in pool order, of (one-component :class:`gnome.Model` fitted on
+    ``residual``, share of ``residual``'s sum of squares it explains), or (None, NaN)
+    for a candidate without variance left.
+    """
+    fitted = []
+    for name, _, _, columns in pool:
+        guide = residual[:, columns]
+        if float(np.einsum("ij,ij->", guide, guide)) <= NO_VARIANCE_SHARE * total:
+            fitted.append((None, float("nan")))
+        else:
+            fitted.append(_component_on(residual, columns, degree=int(degree), name=name))
+    return fitted
 
 
 def _subtract(residual, model):
@@ -181,7 +207,7 @@ def order_guides(coords, markers, candidates, *, n_components, degree=1):
     """
     coords, markers = _check_coords(coords, markers)
     n_frames, _, n_dims = coords.shape
-    pool = _check_candidates(candidates, markers, n_dims)
+    pool = candidate_pool(candidates, markers, n_dims=n_dims)
     n_components = _check_count(n_components, "n_components")
     if isinstance(degree, bool) or not isinstance(degree, (int, np.integer)) or not 1 <= degree <= MAX_DEGREE:
         raise ValueError(f"degree must be an integer from 1 to {MAX_DEGREE}, got {degree!r}")
@@ -200,14 +226,7 @@ def order_guides(coords, markers, candidates, *, n_components, degree=1):
     left = list(range(len(pool)))
     steps, shares = [], []
     for step in range(1, n_components + 1):
-        fitted = {}
-        for index in left:
-            name, _, _, columns = pool[index]
-            guide = residual[:, columns]
-            if float(np.einsum("ij,ij->", guide, guide)) <= NO_VARIANCE_SHARE * total:
-                fitted[index] = (None, float("nan"))
-            else:
-                fitted[index] = _component_on(residual, columns, degree=int(degree), name=name)
+        fitted = dict(zip(left, candidate_shares(residual, [pool[i] for i in left], degree=degree, total=total)))
         eligible = [i for i in left if np.isfinite(fitted[i][1])]
         if not eligible:
             raise ValueError(

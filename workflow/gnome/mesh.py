@@ -14,8 +14,13 @@ vertically: :data:`FRONTAL` (lateral, vertical, as seen facing the speaker), :da
 The triangles of a model's mesh (:func:`model_triangles`) come from ``figures.mesh_triangles``
 in the config (triangles by marker names, or a triangle file) when it gives them, and are
 otherwise :func:`face_mesh` of the neutral face (every score zero) in the frontal view, or in
-the plane of 2-D data. Triangles are ``int`` arrays of shape (n_triangles, 3) indexing the
-model's markers.
+the plane of 2-D data. A profile is triangulated in its own plane (:func:`profile_mesh`): the
+frontal triangles seen from the side fold over each other, since markers of both sides of the
+face fall onto one another there. Triangles are ``int`` arrays of shape (n_triangles, 3)
+indexing the model's markers.
+
+The figures of marker positions are drawn in head-centred coordinates: :func:`head_origin`
+gives the origin, the centroid of the head reference markers.
 """
 
 from __future__ import annotations
@@ -39,11 +44,16 @@ __all__ = [
     "PROFILE_TITLE",
     "as_points",
     "as_triangles",
+    "MIDLINE_TOLERANCE_MM",
+    "PROFILE_DUPLICATE_MM",
     "face_mesh",
+    "head_origin",
     "mesh_edges",
     "mesh_triangles",
     "model_triangles",
+    "near_side_markers",
     "neutral_face",
+    "profile_mesh",
 ]
 
 #: The views, as (horizontal column, vertical column): 3-D frontal and profile, 2-D midsagittal.
@@ -65,6 +75,13 @@ AXIS_LABELS_2D = {
     0: "anterior (mm)",
     1: "vertical (mm)",
 }
+
+
+#: Markers this close to the midline (mm), or 5 % of the lateral extent where that is more, count
+#: as on the midline: EMA sensors on the tongue sit a few mm off it.
+MIDLINE_TOLERANCE_MM = 5.0
+#: Near-side markers closer than this (mm) in the profile plane are one point of the profile mesh.
+PROFILE_DUPLICATE_MM = 0.5
 
 
 def as_points(value, name: str, function: str, *, n_markers: int | None = None, dims: int | tuple[int, ...] = 3):
@@ -337,3 +354,121 @@ def model_triangles(model, triangles=None, *, markers: Sequence[str] | None = No
         if not markers:
             raise ValueError("model_triangles: the model names no markers; pass markers=")
     return mesh_triangles(markers, neutral_face(model), triangles, setting=setting)
+
+
+def near_side_markers(positions) -> np.ndarray:
+    """Markers on the speaker's left or on the midline, those a profile seen from the left shows in front.
+
+    The midline is taken at the median lateral position: symmetric face marker sets have it at the
+    middle of their range, while EMA sensors, mostly on the midline with a few on the left, would
+    put the middle of the range well to the left of it.
+
+    Parameters
+    ----------
+    positions : array_like, shape (n_markers, 3)
+        Marker positions in mm, column 0 lateral.
+
+    Returns
+    -------
+    near : ndarray of bool, shape (n_markers,)
+    """
+    lateral = np.asarray(positions, dtype=float)[:, 0]
+    tolerance = max(0.05 * float(np.ptp(lateral)), MIDLINE_TOLERANCE_MM)
+    return lateral >= float(np.median(lateral)) - tolerance
+
+
+def profile_mesh(neutral, **face_mesh_options) -> np.ndarray:
+    """Triangles of the profile view: the near side of the face triangulated in the anterior-vertical plane.
+
+    Seen from the speaker's left, the markers of the right side fall onto (or close to) their
+    left partners, so triangles made in the frontal view overlap and cross each other there. The
+    profile mesh is instead :func:`face_mesh` of the markers a profile shows in front
+    (:func:`near_side_markers`: the left side and the midline) in the profile plane, columns
+    (anterior, vertical). It is a valid triangulation of that plane at the neutral face: no two
+    edges cross and every triangle has positive area. Far-side markers are in no triangle; so is a
+    near-side marker within :data:`PROFILE_DUPLICATE_MM` of an earlier one (in marker order) in
+    that plane, which would only make slivers.
+
+    Parameters
+    ----------
+    neutral : array_like, shape (n_markers, 3)
+        Neutral marker positions in mm, anatomical columns (lateral, anterior, vertical).
+    **face_mesh_options
+        ``max_edge_ratio``, ``min_hull_angle_deg`` of :func:`face_mesh`.
+
+    Returns
+    -------
+    triangles : ndarray of int, shape (n_triangles, 3)
+        Indices into the markers of ``neutral``, counter-clockwise in the (anterior, vertical)
+        plane; empty when fewer than 3 distinct near-side points remain or they lie on one line.
+    """
+    neutral = as_points(neutral, "neutral", "profile_mesh", dims=3)
+    candidates = np.flatnonzero(near_side_markers(neutral))
+    plane = neutral[:, list(PROFILE)]
+    kept: list[int] = []
+    for index in candidates:
+        if all(np.linalg.norm(plane[index] - plane[other]) >= PROFILE_DUPLICATE_MM for other in kept):
+            kept.append(int(index))
+    if len(kept) < 3:
+        return np.empty((0, 3), dtype=int)
+    points = plane[kept]
+    try:
+        Delaunay(points)
+    except QhullError:
+        return np.empty((0, 3), dtype=int)  # all on one line in the profile plane: markers only
+    return np.asarray(kept, dtype=int)[face_mesh(points, **face_mesh_options)]
+
+
+def head_origin(neutral, markers: Sequence[str] | None = None, reference_markers: Sequence[str] | None = (), *,
+                alignment_method: str | None = None,
+                setting: str = "alignment.reference_markers") -> tuple[np.ndarray, str]:
+    """The origin of head-centred coordinates, and what it is, for the figures of a face.
+
+    The origin is the centroid of the head reference markers in ``neutral``: those markers move
+    with the skull, so after head alignment the origin is a fixed point of the head and the axes
+    (already anatomical, :mod:`gnome.axes`) read as millimetres from it. Without reference
+    markers, or with ``alignment_method`` ``"none"`` (head-corrected data, e.g. EMA), the origin
+    is the centroid of every marker of ``neutral``.
+
+    Parameters
+    ----------
+    neutral : array_like, shape (n_markers, 3) or (n_markers, 2)
+        Neutral marker positions in mm.
+    markers : sequence of str, optional
+        Marker names in the row order of ``neutral``; needed with reference markers.
+    reference_markers : sequence of str, or None
+        The head reference markers (``alignment.reference_markers``); None or empty: none.
+    alignment_method : str, optional
+        ``alignment.method``; ``"none"`` ignores the reference markers.
+    setting : str
+        What the reference markers are called in error messages.
+
+    Returns
+    -------
+    origin : ndarray, shape (n_dims,)
+    description : str
+        For a caption or legend, e.g. "centroid of the head reference markers RTMP, LTMP, FHC, NSR".
+    """
+    function = "head_origin"
+    neutral = as_points(neutral, "neutral", function, dims=(2, 3))
+    if reference_markers is None:
+        reference_markers = ()
+    if isinstance(reference_markers, (str, bytes)):
+        raise ValueError(f"{function}: {setting} must be a list of marker names, got {reference_markers!r}")
+    references = [str(name) for name in reference_markers]
+    if alignment_method == "none" or not references:
+        reason = "alignment.method none: head-corrected data" if references else "no head reference markers"
+        return neutral.mean(axis=0), f"centroid of all markers of the neutral face ({reason})"
+    if markers is None:
+        raise ValueError(f"{function}: {setting} name markers, so the marker names are needed (pass markers=)")
+    markers = [str(name) for name in markers]
+    if len(markers) != len(neutral):
+        raise ValueError(f"{function}: {len(markers)} marker names for {len(neutral)} rows of neutral")
+    missing = [name for name in references if name not in markers]
+    if missing:
+        raise ValueError(
+            f"{function}: {setting}: marker {missing[0]!r} is not one of the model's markers "
+            f"(markers are: {', '.join(markers)})"
+        )
+    rows = [markers.index(name) for name in dict.fromkeys(references)]
+    return neutral[rows].mean(axis=0), f"centroid of the head reference markers {', '.join(dict.fromkeys(references))}"

@@ -86,20 +86,24 @@ def model_lines(results):
 
 
 def claims_lines(results):
-    """How many claims hold in sample and held out, or why held out could not be checked."""
+    """How many claims hold in sample and held out, how many cannot be checked, or why held out could not be."""
     claims_file = results / "evaluation" / "claims.csv"
     if not claims_file.is_file():
         return []
     claims = read_table(claims_file, names=("claim", "holds", "heldout_holds", "heldout_numbers", "heldout_note"))
     n = len(claims)
-    in_sample = int((claims["holds"].str.strip().str.lower() == "true").sum())
-    lines = [f"claims: {in_sample} of {n} hold in sample"]
+    holds = claims["holds"].str.strip().str.lower()
+    line = f"claims: {int((holds == 'true').sum())} of {n} hold in sample"
+    not_possible = int((~holds.isin(["true", "false"])).sum())
+    lines = [line + (f", {not_possible} not possible" if not_possible else "")]
     if "heldout_holds" in claims.columns and n:
         held = claims["heldout_holds"].str.strip().str.lower()
         note = claims["heldout_note"].iloc[0] if "heldout_note" in claims.columns else ""
-        if held.isin(["true", "false"]).all():
+        checked = held.isin(["true", "false"])
+        if checked.any():
             how = f" ({note})" if note else ""
-            lines.append(f"        {int((held == 'true').sum())} of {n} hold held out{how}")
+            rest = f", {int((~checked).sum())} not possible" if not checked.all() else ""
+            lines.append(f"        {int((held == 'true').sum())} of {n} hold held out{rest}{how}")
         else:
             lines.append(f"        held out: {claims['heldout_numbers'].iloc[0]}")
     return lines

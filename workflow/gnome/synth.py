@@ -797,7 +797,7 @@ def simulate_corpus(
     reliable_consonants: Sequence[str] = RELIABLE_CONSONANTS,
     rate_hz: float = 100.0,
     noise_mm: float = 0.15,
-    speaker: str = "easy",
+    speaker: str = "calibrated",
 ) -> Corpus:
     """Simulate a motion-capture session of VCV utterances with known articulators.
 
@@ -818,10 +818,10 @@ def simulate_corpus(
         frames.
     noise_mm : float, default 0.15
         Standard deviation of the Gaussian noise on every coordinate (mm).
-    speaker : str, default "easy"
-        A key of :data:`SPEAKERS`: ``"easy"``, the articulatory model plus white noise, or
-        ``"calibrated"``, shaped like the paper's data (wider articulator ranges, and soft-tissue
-        motion and slow marker jitter that the truth table does not hold).
+    speaker : str, default "calibrated"
+        A key of :data:`SPEAKERS`: ``"calibrated"``, shaped like the paper's data (wider
+        articulator ranges, and soft-tissue motion and slow marker jitter that the truth
+        table does not hold), or ``"easy"``, the articulatory model plus white noise.
 
     Returns
     -------

@@ -40,9 +40,8 @@ def validate_session(
     n_components,
     n_boot,
     seed=0,
-    components=6,
-    tolerance=0.02,
-    relative_threshold=0.5,
+    claims=None,
+    truth=None,
     guide_set_names=None,
 ):
     """Held-out measures of the study's models over a fold plan, and the bootstrap of the claims.
@@ -55,7 +54,9 @@ def validate_session(
     plan : FoldPlan, from :func:`gnome.folds.plan_folds`
     n_components : components of each model (config ``n_components``)
     n_boot, seed : bootstrap resamples and their seed (config ``validation``)
-    components, tolerance, relative_threshold : as for :func:`gnome.claims.paper_claims`
+    claims : mapping like config ``claims:``, as for :func:`gnome.claims.paper_claims`
+    truth : DataFrame of the true articulators, one row per frame, or None, as for
+        :func:`gnome.bootstrap.bootstrap_claims`
     guide_set_names : mapping model id -> how messages name its guide set
 
     Returns
@@ -116,8 +117,7 @@ def validate_session(
         n_boot = check_integer("n_boot", n_boot, 1)
         note = f"{n_boot} resamples of the session's {len(names)} utterances (seed {seed})"
     bootstrap = bootstrap_table(
-        coords, markers, utterance, models=models, n_boot=n_boot, seed=seed, components=components,
-        tolerance=tolerance, relative_threshold=relative_threshold,
+        coords, markers, utterance, models=models, n_boot=n_boot, seed=seed, settings=claims, truth=truth
     )
     bootstrap["note"] = note
     return heldout, bootstrap

@@ -135,6 +135,7 @@ def final_outputs():
     if len(config["guide_candidates"]) >= config["n_components"]:
         outputs.append("results/guides/order.csv")
     outputs.append("results/guides/suggested.csv")
+    outputs += inspection_files()
     outputs += animation_files()
     outputs += audit_files()
     outputs += expand("results/explorer/{model}.html", model=MODELS)
@@ -158,6 +159,11 @@ def model_guide_set(wildcards):
 
 def truth_input(wildcards):
     return {"truth": truth_file()}
+
+
+def optional_truth_input(wildcards):
+    """The truth file as input ``truth`` when the corpus has one, else nothing."""
+    return {} if truth_file() is None else {"truth": truth_file()}
 
 
 def intervals_input(wildcards):
@@ -415,3 +421,57 @@ def audit_inputs(wildcards):
 
 def audit_files():
     return ["results/audit/audit.ipynb", "results/audit/audit.html"]
+
+
+# ------------------------------------------------------------ guide inspection sheets
+INSPECTION_STEPS = list(range(1, config["n_components"] + 1))
+
+
+def inspected_models():
+    """Guide set -> the guided model whose steps its sheets show.
+
+    The guided cubic model where it uses the guide set (the paper inspected the residuals of
+    the model it built, gnoME), else the guided model of highest degree that uses it, the first
+    in config order among equals. One set of sheets per guide set: the paper chose each guide
+    once, for its model, and the sheets' paths name the guide set only."""
+    chosen = {}
+    for model in GUIDED_MODELS:
+        name = config["models"][model]["guide_set"]
+        degree = config["models"][model]["degree"]
+        best = chosen.get(name)
+        if (
+            best is None
+            or (model == "guided-cubic")
+            or (best != "guided-cubic" and degree > config["models"][best]["degree"])
+        ):
+            chosen[name] = model
+    return chosen
+
+
+def inspection_files():
+    """Every guide set's sheets (PNG) and numbers (CSV), for the default targets."""
+    files = []
+    for name in inspected_models():
+        folder = f"results/guides/inspection/{name}"
+        files += [f"{folder}/step-{k}.png" for k in INSPECTION_STEPS]
+        files.append(f"{folder}/candidates.csv")
+    return files
+
+
+def inspected_model(wildcards):
+    models = inspected_models()
+    if wildcards.guide_set not in models:
+        raise WorkflowError(
+            f"results/guides/inspection/{wildcards.guide_set}: no model in config models uses guide set "
+            f"{wildcards.guide_set!r}; the sheets inspect guide sets of guided models "
+            f"({', '.join(models) or 'there are none'})"
+        )
+    return models[wildcards.guide_set]
+
+
+def inspected_model_file(wildcards):
+    return f"results/models/{inspected_model(wildcards)}.json"
+
+
+def inspected_guide_set(wildcards):
+    return config["guide_sets"][wildcards.guide_set]

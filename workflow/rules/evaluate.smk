@@ -61,6 +61,7 @@ rule estimate_noise_floor:
 
 rule validate_models:
     input:
+        unpack(optional_truth_input),
         frames="results/aligned/frames.npz",
         selection="results/clean/selection.csv",
         library=library("../scripts/validate_models.py"),
@@ -84,18 +85,20 @@ rule validate_models:
         guide_set_names=study_guide_set_names(),
         n_components=config["n_components"],
         validation=config["validation"],
-        components=config["claims"]["components"],
-        tolerance=config["claims"]["variance_tolerance"],
-        relative_threshold=config["claims"]["relative_variance_threshold"],
+        claims=config["claims"],
     script:
         "../scripts/validate_models.py"
 
 
 rule check_claims:
     input:
+        unpack(optional_truth_input),
         metrics="results/evaluation/metrics.csv",
         heldout="results/evaluation/heldout.csv",
         bootstrap="results/evaluation/bootstrap.csv",
+        frames="results/aligned/frames.npz",
+        plain_model="results/models/plain-linear.json",
+        guided_model="results/models/guided-linear.json",
         library=library("../scripts/check_claims.py"),
     output:
         claims=report(
@@ -110,9 +113,7 @@ rule check_claims:
         mem_mb=input_memory(floor_mb=500, copies=16),
         runtime=5,
     params:
-        components=config["claims"]["components"],
-        tolerance=config["claims"]["variance_tolerance"],
-        relative_threshold=config["claims"]["relative_variance_threshold"],
+        claims=config["claims"],
     script:
         "../scripts/check_claims.py"
 

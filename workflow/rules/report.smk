@@ -35,6 +35,9 @@ rule plot_extremes:
     params:
         components=config["figures"]["extreme_components"],
         mesh_triangles=config["figures"]["mesh_triangles"],
+        reference_markers=config["alignment"]["reference_markers"],
+        alignment_method=config["alignment"]["method"],
+        labels=config["figures"]["extreme_labels"],
     script:
         "../scripts/plot_extremes.py"
 

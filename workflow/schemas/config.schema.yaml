@@ -137,7 +137,7 @@ properties:
           marker noise, on which seven articulators explain nearly everything (plain PCA reaches
           99 % at six components).
         enum: [easy, calibrated]
-        default: easy
+        default: calibrated
   cleaning:
     description: Spike removal, gap filling and the choice of markers and utterances.
     type: object
@@ -369,28 +369,86 @@ properties:
         minimum: 1
         default: 200
   claims:
-    description: How the paper's claims are checked.
+    description: >-
+      How the paper's claims are checked (results/evaluation/claims.csv, one row per statement
+      of the paper; docs/outputs-and-heldout.md). A claim that holds "for each of the first six
+      components" holds when it holds at each of them.
     type: object
     additionalProperties: false
     default: {}
     properties:
       components:
-        description: Number of components at which the models are compared (at most n_components).
+        description: >-
+          Components the claims are checked with at most (at most n_components). Each claim is
+          checked over the part of the paper's range (1 to 6 for most) up to this number; a
+          claim that needs more components (component 6 against component 5) is reported as not
+          possible.
         type: integer
         minimum: 2
         x-derived: n_components.
       variance_tolerance:
-        description: Largest difference in variance explained (fraction) that counts as "about as much".
+        description: >-
+          Largest difference in cumulative variance explained (fraction, 0.02 = 2 percentage
+          points) between guided cubic and plain PCA that counts as "about as much" (Section 5
+          / Figure 4), at each number of components.
         type: number
         minimum: 0
         maximum: 1
         default: 0.02
+      relative_variance_tolerance:
+        description: >-
+          Largest difference (fraction, 0.05 = 5 percentage points) between plain PCA's share of
+          the then remaining variance and the paper's approximate value (Figure 6: nearly 60 %
+          for components 1 and 2, about 34 % for 3, about 25 % for 4 to 6) that counts as
+          "nearly" or "about".
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.05
       relative_variance_threshold:
-        description: Share of the then remaining variance that components 1 and 2 must each explain.
+        description: >-
+          Share of the then remaining variance that components 1 and 2 of each of the four
+          models must each explain at least (Figure 6's "nearly 60 %" read loosely for every
+          model: more than half).
         type: number
         minimum: 0
         maximum: 1
         default: 0.5
+      identity_correlation:
+        description: >-
+          Smallest |r| between a plain PCA component's scores and an articulator for the
+          component to be "mainly" that articulator (Section 3.3); 0.7 means the articulator
+          accounts for about half the component's variance (r squared 0.49) or more. The
+          articulator must also correlate more than any other.
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.7
+      plain_articulators:
+        description: >-
+          What plain PCA's components 1 and 2 are mainly, according to the paper (Section 3.3:
+          jaw opening, then lip spreading/rounding): for each, the column of the truth file
+          (corpus.truth, or the simulated speaker's) and, for sessions without a truth file,
+          the name of the guided-linear component it is compared with instead.
+        type: array
+        minItems: 2
+        maxItems: 2
+        items:
+          type: object
+          additionalProperties: false
+          required: [truth, guide]
+          properties:
+            truth:
+              description: Column of the truth file (an articulator).
+              type: string
+              minLength: 1
+            guide:
+              description: Name of a component of the guided-linear model's guide set.
+              type: string
+              minLength: 1
+        default:
+          - {truth: jaw_open, guide: jaw open/close}
+          - {truth: lip_round, guide: lip spread/round}
   figures:
     description: Figure settings.
     type: object
@@ -402,8 +460,12 @@ properties:
         type: integer
         minimum: 1
         x-derived: the smaller of 5 and n_components.
+      extreme_labels:
+        description: Name every marker of the neutral face in Figure 3 (the extreme positions), in each panel; false draws the meshes without names.
+        type: boolean
+        default: false
       mesh_triangles:
-        description: The mesh drawn over the markers in Figure 3, the component animations and the explorer, as triangles of three marker names each, e.g. [[ULC, LMC, LLC]], or the path (relative to the project folder) of a triangle file with one triangle per line, three marker names separated by whitespace (by commas in a .csv file), `#` starting a comment line (docs/names-and-inputs.md); the file is an input of the rules that draw the mesh, so editing it redraws them. Every name must be one of the model's markers. null triangulates the neutral face (frontal view; the plane of 2-D data).
+        description: The mesh drawn over the markers in Figure 3, the component animations and the explorer, as triangles of three marker names each, e.g. [[ULC, LMC, LLC]], or the path (relative to the project folder) of a triangle file with one triangle per line, three marker names separated by whitespace (by commas in a .csv file), `#` starting a comment line (docs/names-and-inputs.md); the file is an input of the rules that draw the mesh, so editing it redraws them. Every name must be one of the model's markers. null triangulates the neutral face (frontal view; the plane of 2-D data). Figure 3's profile panels are triangulated in the profile plane instead, over the markers of the speaker's left and the midline, since triangles of the frontal view fold over each other when seen from the side.
         type: [array, string, "null"]
         minLength: 1
         items:

@@ -9,6 +9,7 @@ module                            figures
 :mod:`gnome.figures.marker_error` marker error by components (Figure 7) and per marker (map)
 :mod:`gnome.figures.quality`      marker availability, head alignment residual
 :mod:`gnome.figures.sweep`        a sweep's models side by side
+:mod:`gnome.figures.inspection`   the guide inspection sheets (one step of a guided model)
 :mod:`gnome.figures.style`        model order, labels and colours; :func:`save_figure`
 ================================  ==========================================================
 

@@ -11,6 +11,23 @@ from collections.abc import Sequence
 
 import numpy as np
 
+# Which markers a profile shows in front is geometry the profile mesh needs too: it lives there.
+from ..mesh import (
+    AXIS_LABELS_2D,
+    AXIS_LABELS_3D,
+    FRONTAL,
+    FRONTAL_TITLE,
+    MIDLINE_TOLERANCE_MM,
+    MIDSAGITTAL,
+    MIDSAGITTAL_TITLE,
+    PROFILE,
+    PROFILE_TITLE,
+    as_triangles,
+    mesh_edges,
+    near_side_markers,
+    profile_mesh,
+)
+
 __all__ = [
     "LABEL_CANDIDATES",
     "LABEL_SIZE",
@@ -19,6 +36,7 @@ __all__ = [
     "PLANAR_MAX_PANEL_WIDTH",
     "PLANAR_MIN_WIDTH",
     "box_overlap",
+    "face_views",
     "label_box",
     "label_placements",
     "near_side_markers",
@@ -33,6 +51,29 @@ def padded_range(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
     low, high = float(np.min(values)), float(np.max(values))
     span = max(high - low, 1.0)
     return low - pad * span, high + pad * span
+
+
+def face_views(neutral: np.ndarray, triangles: np.ndarray, *, function: str, profile_triangles=None):
+    """The views a face is drawn in, and their axis labels.
+
+    Returns ``(views, axis_labels)``, each view ``(columns, title, edges, shown)``: for 2-D data
+    the midsagittal plane with every marker; for 3-D data the frontal view with ``triangles``
+    and the profile from the speaker's left with ``profile_triangles`` (by default
+    :func:`gnome.mesh.profile_mesh` of ``neutral``: frontal triangles fold over each other when
+    seen from the side) and the markers of that side and the midline.
+    """
+    n_markers, dims = neutral.shape
+    everyone = np.ones(n_markers, dtype=bool)
+    if dims == 2:
+        return [(MIDSAGITTAL, MIDSAGITTAL_TITLE, mesh_edges(triangles), everyone)], AXIS_LABELS_2D
+    if profile_triangles is None:
+        profile_triangles = profile_mesh(neutral)
+    profile_triangles = as_triangles(profile_triangles, function, n_markers)
+    views = [
+        (FRONTAL, FRONTAL_TITLE, mesh_edges(triangles), everyone),
+        (PROFILE, f"{PROFILE_TITLE}, speaker's left", mesh_edges(profile_triangles), near_side_markers(neutral)),
+    ]
+    return views, AXIS_LABELS_3D
 
 
 def view_segments(points: np.ndarray, edges: np.ndarray, columns: tuple[int, int]) -> np.ndarray:
@@ -55,23 +96,6 @@ def planar_panel_height(height: float, horizontal_span: float, vertical_span: fl
     if not planar:
         return height
     return min(height, PLANAR_MAX_PANEL_WIDTH * vertical_span / horizontal_span)
-
-
-#: Markers this close to the midline (mm), or 5 % of the lateral extent where that is more, count
-#: as on the midline: EMA sensors on the tongue sit a few mm off it.
-MIDLINE_TOLERANCE_MM = 5.0
-
-
-def near_side_markers(positions: np.ndarray) -> np.ndarray:
-    """Markers on the speaker's left or on the midline, those a profile seen from the left shows in front.
-
-    The midline is taken at the median lateral position: symmetric face marker sets have it at the
-    middle of their range, while EMA sensors, mostly on the midline with a few on the left, would
-    put the middle of the range well to the left of it.
-    """
-    lateral = positions[:, 0]
-    tolerance = max(0.05 * float(np.ptp(lateral)), MIDLINE_TOLERANCE_MM)
-    return lateral >= float(np.median(lateral)) - tolerance
 
 
 LABEL_SIZE = 7

@@ -15,6 +15,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..claim_numbers import PAPER_RELATIVE_VARIANCE
 from .style import line_per_model, model_colors, model_figure, model_label, model_markers, ordered_models
 from .tables import FRACTION_TOLERANCE, check_fraction, metrics_table
 
@@ -188,10 +189,6 @@ def plot_component_variance(metrics: pd.DataFrame, components: Sequence[int] = (
     return figure
 
 
-#: The paper's Figure 6, read off approximately (Section 5: "nearly 60 %" for each of the first two
-#: components, "about 34 %" for the third, "about 25 %" for the others): relative variance of
-#: plain PCA per component, as fractions.
-PAPER_RELATIVE_VARIANCE: dict[int, float] = {1: 0.60, 2: 0.60, 3: 0.34, 4: 0.25, 5: 0.25, 6: 0.25}
 #: Legend label of the paper's values in Figure 6.
 PAPER_LABEL = "paper, PCA (approx.)"
 
