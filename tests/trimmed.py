@@ -1,5 +1,5 @@
-"""The trimmed simulated study that several workflow test files read (tests/workflow/conftest.py
-runs it once per test session): its config, project folder, command and environment."""
+"""The trimmed simulated study that several workflow test files read (tests/conftest.py runs it
+once per test session, and its reduced sweep): its config, project folder, command and environment."""
 
 import os
 import shutil
@@ -23,6 +23,11 @@ TRIMMED = {
     "claims": {"components": 3},
     "figures": {"extreme_components": 2},
     "validation": {"k": 3, "bootstrap": 20},
+}
+# The trimmed study with a reduced sweep: three guide sets at degrees 1 and 3, one alignment.
+SWEEP = {
+    **TRIMMED,
+    "sweep": {"guide_sets": ["plain", "paper", "chin-only"], "degrees": [1, 3], "alignments": ["kabsch"]},
 }
 CONFIGFILE = "trimmed.yaml"
 REPORT = "results/report.html"

@@ -5,7 +5,8 @@ partition and an account named as in workflow/profiles/slurm, so the profile is 
 would use it. The test runs a reduced sweep with the README's cluster command, checks in
 slurmctld's job completion log that every submission ran and completed as a Slurm job, that the
 sweep's fits went in groups, and that the metrics equal, byte for byte, those of a local run of
-the same sweep. Without Slurm or root it skips, saying why; with CI=true it fails instead.
+the same sweep (the session's run of it, tests/conftest.py ``trimmed_sweep``). Without Slurm or
+root it skips, saying why; with CI=true it fails instead.
 """
 
 import filecmp
@@ -31,19 +32,21 @@ from slurm_cluster import (  # noqa: E402
     submissions,
 )
 from samples import unavailable  # noqa: E402
-from trimmed import TRIMMED  # noqa: E402
+from trimmed import SWEEP  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 PROFILE = "workflow/profiles/slurm"
 # The README's command for the cluster, run in the project folder.
 CLUSTER_COMMAND = ["--executor", "slurm", "--workflow-profile", PROFILE, "sweep"]
-LOCAL_COMMAND = ["--workflow-profile", "workflow/profiles/default", "sweep"]
+# Snakemake checks the jobs' states 10 s (the profile's setting) after a job was submitted or
+# finished, and waits 10 s longer after each check that finds none finished. This cluster starts
+# a job the moment it is submitted, and a job here takes about 7 to 30 s (a group of fits the
+# longest), so the first check comes after 4 s: a single job is seen done within 18 s, a group
+# within 42 s.
+STATUS_CHECKS = ["--slurm-init-seconds-before-status-checks", "4"]
 # The workflow tests' trimmed study (6 reliable VCVs, 2 that cleaning drops, three components)
-# and a reduced sweep.
-REDUCED = {
-    **TRIMMED,
-    "sweep": {"guide_sets": ["plain", "paper", "chin-only"], "degrees": [1, 3], "alignments": ["kabsch"]},
-}
+# with a reduced sweep.
+REDUCED = SWEEP
 
 
 def project(directory):
@@ -91,16 +94,13 @@ def cluster(tmp_path_factory):
 
 @pytest.mark.slow
 @pytest.mark.cluster
-def test_a_sweep_on_slurm_runs_as_slurm_jobs_in_groups_and_equals_a_local_run(cluster, tmp_path):
-    local = project(tmp_path / "local")
-    done = snakemake(local, LOCAL_COMMAND)
-    assert done.returncode == 0, done.stderr[-5000:]
-
+def test_a_sweep_on_slurm_runs_as_slurm_jobs_in_groups_and_equals_a_local_run(cluster, trimmed_sweep, tmp_path):
+    local = trimmed_sweep
     remote = project(tmp_path / "cluster")
     plan = snakemake(remote, [*CLUSTER_COMMAND, "--dry-run", "--quiet", "rules"], env=cluster.env())
     assert plan.returncode == 0, plan.stderr[-3000:]
     planned = {rule: int(n) for rule, n in re.findall(r"^(\w+)\s+(\d+)$", plan.stdout, re.M) if rule != "total"}
-    done = snakemake(remote, CLUSTER_COMMAND, env=cluster.env())
+    done = snakemake(remote, [*CLUSTER_COMMAND, *STATUS_CHECKS], env=cluster.env())
     output = done.stdout + done.stderr
     assert done.returncode == 0, output[-5000:] + "\n" + cluster.logs()
 

@@ -20,12 +20,11 @@ from hypothesis_profiles import examples
 
 from gnome import Model
 from gnome import model_file
-from gnome.alignment import alignment_from_frames, save_study_model
 from gnome.frames import Frames
 from gnome.io import write_c3d
 from gnome.model_file import MAX_CONTAINERS, ModelFileError
 from gnome.recording import Recording
-from gnome.specs import fit_study_model
+from gnome.specs import alignment_from_frames, fit_study_model, save_study_model
 
 REPO = Path(__file__).resolve().parents[2]
 SCHEMA = json.loads((REPO / "workflow" / "schemas" / "model.schema.json").read_text())

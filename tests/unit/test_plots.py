@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gc
 import json
+import re
 import subprocess
 import sys
 import textwrap
@@ -158,6 +159,25 @@ def test_save_figure_gives_identical_files_across_processes(tmp_path):
     assert sorted(path.name for path in (tmp_path / "first").iterdir()) == sorted(
         ["figure.png", "figure.svg", "figure-image.png", "figure-image.svg"]
     )
+
+
+def test_save_figure_names_clip_paths_by_their_order_not_by_the_last_bit_of_a_position(tmp_path):
+    # The constrained layout may place an axes differently in the last bit from one process to the
+    # next; matplotlib would then hash the clip rectangle to another id.
+    from matplotlib.figure import Figure
+
+    from gnome.figures.style import save_figure
+
+    files = []
+    for run, left in (("first", 0.1), ("second", np.nextafter(0.1, 1.0))):
+        figure = Figure(figsize=(3, 2))
+        axes = figure.add_axes((left, 0.1, 0.8, 0.8))
+        axes.plot([0, 1], [0, 1])
+        save_figure(figure, tmp_path / f"{run}.png", tmp_path / f"{run}.svg")
+        files.append((tmp_path / f"{run}.svg").read_bytes())
+    assert files[0] == files[1]
+    assert b'clip-path="url(#clip1)"' in files[0] and b'<clipPath id="clip1">' in files[0]
+    assert not re.search(rb'id="p[0-9a-f]{10}"', files[0])
 
 
 def test_save_figure_writes_png_at_150_dpi(tmp_path):

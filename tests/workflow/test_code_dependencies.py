@@ -2,9 +2,10 @@
 inputs by paths that survive a copy of the project.
 
 The static import walk (gnome._imports) is checked on a made-up package and against what the
-scripts really import. Then, in a copy of the checkout with a small finished run inside it,
-one forced dry run shows every job's inputs: each library file must be an input of every job
-of exactly the rules whose script reaches it. Three files are then changed in turn (the one the
+scripts really import. Then, in a copy of the checkout with a small finished run inside it
+(tests/checkout_run.py, shared with test_rule_inputs.py), forced dry runs show every job's
+inputs, of that run and of the same study on the simulated corpus (which adds simulate_corpus,
+a rule recordings of one's own do not need): each library file must be an input of every job of exactly the rules whose script reaches it. Three files are then changed in turn (the one the
 most rules reach, one the fewest reach, one none reaches): `snakemake -n` must plan every job
 of exactly those rules, and after them only what depends on their outputs. A copy of the whole
 checkout, and a project folder outside the checkout copied to a sibling folder, must plan
@@ -20,7 +21,8 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
+
+from checkout_run import PROJECT_FILES, SIMULATED_FILE, copy_run, snakemake
 
 from gnome._imports import ImportWalkError, input_path, reached_files
 
@@ -28,26 +30,6 @@ REPO = Path(__file__).resolve().parents[2]
 RULES = REPO / "workflow" / "rules"
 PACKAGE = REPO / "workflow" / "gnome"
 SCHEMAS = REPO / "workflow" / "schemas"
-IGNORED = shutil.ignore_patterns("__pycache__", "*.egg-info", "*.pyc")
-
-# A small study: 8 utterances, two models (one linear, one cubic and guided), two components.
-SMALL = {
-    "simulation": {
-        "vowels": ["a", "i"],
-        "consonants": ["d", "p", "l", "sh"],
-        "reliable_vowels": ["a", "i"],
-        "reliable_consonants": ["d", "p", "l", "sh"],
-    },
-    "n_components": 2,
-    "models": {
-        "plain-linear": {"degree": 1, "guide_set": None},
-        "guided-cubic": {"degree": 3, "guide_set": "paper"},
-    },
-    "claims": {"components": 2, "variance_tolerance": 0.02, "relative_variance_threshold": 0.5},
-    "figures": {"extreme_components": 2},
-    "validation": {"scheme": "k-fold", "k": 2, "seed": 0, "bootstrap": 2},
-}
-
 
 def library_files():
     """Every file of the library and of the schemas folder, relative to the checkout."""
@@ -273,32 +255,6 @@ def test_the_walk_finds_every_module_the_scripts_load():
 
 
 # ------------------------------------------------------------------ a small finished run
-def copy_checkout(target):
-    """The checkout's workflow as a user has it: the Snakefile and workflow/, the small config."""
-    target.mkdir(parents=True)
-    shutil.copy2(REPO / "Snakefile", target / "Snakefile")
-    shutil.copytree(REPO / "workflow", target / "workflow", ignore=IGNORED)
-    return target
-
-
-def snakemake(directory, *args, checkout=None):
-    """Snakemake from ``directory``: the checkout's own (inside it) or a project folder's."""
-    command = [sys.executable, "-m", "snakemake"]
-    if checkout is not None:
-        command += ["--snakefile", str(checkout / "Snakefile")]
-    profile = (checkout or directory) / "workflow" / "profiles" / "default"
-    command += ["--workflow-profile", str(profile), *args]
-    return subprocess.run(
-        command, capture_output=True, text=True, cwd=directory,
-        env={**os.environ, "PYTHONHASHSEED": "0", "MPLBACKEND": "Agg"},
-    )
-
-
-def copy_run(source, target):
-    """A copy of a finished folder, file times kept (so nothing in it is out of date)."""
-    return Path(shutil.copytree(source, target, symlinks=True))
-
-
 def parse_plan(text):
     """A dry run's jobs, as Snakemake prints them: (rule, inputs, outputs, reason) for each."""
     jobs = []
@@ -328,21 +284,15 @@ def planned_jobs(directory, checkout=None, *targets):
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    """The small study run inside a copy of the checkout, as the README's command runs it."""
-    checkout = copy_checkout(tmp_path_factory.mktemp("inside") / "checkout")
-    config = {**yaml.safe_load((REPO / "config.yaml").read_text()), **SMALL}
-    (checkout / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
-    done = snakemake(checkout)
-    assert done.returncode == 0, done.stderr[-5000:]
-    return checkout
+def study(checkout_with_run):
+    """The small session run inside a copy of the checkout, as the README's command runs it."""
+    return checkout_with_run
 
 
-@pytest.fixture(scope="module")
-def dag(study):
-    """Every job of the run as a forced dry run plans it (rule, inputs, outputs, reason), how many
-    jobs each rule has, and the rule graph (rule -> the rules that read its outputs)."""
-    forced = snakemake(study, "--dry-run", "--forceall")
+def forced_plan(study, *args):
+    """Every job a forced dry run plans (rule, inputs, outputs, reason), how many jobs each rule
+    has, and the rule graph (rule -> the rules that read its outputs)."""
+    forced = snakemake(study, "--dry-run", "--forceall", *args)
     assert forced.returncode == 0, forced.stderr[-3000:]
     jobs = parse_plan(forced.stdout + forced.stderr)
     counts = {}
@@ -354,20 +304,40 @@ def dag(study):
         for name in inputs:
             if name in made_by:
                 users[made_by[name]].add(rule)
-    assert counts.get("fit_model") == 2, forced.stdout[-3000:]
     return counts, users, jobs
 
 
 @pytest.fixture(scope="module")
-def reaching(study, dag):
-    """rule -> the library files (relative to the checkout) its script reaches, by the walk."""
-    counts, _, _ = dag
+def dag(study):
+    """The finished run's jobs as a forced dry run plans them (forced_plan)."""
+    counts, users, jobs = forced_plan(study)
+    assert counts.get("fit_model") == 2, jobs[-10:]
+    return counts, users, jobs
+
+
+@pytest.fixture(scope="module")
+def simulated_dag(study):
+    """The jobs of the same study on the simulated corpus (checkout_run.SIMULATED), planned by force."""
+    counts, users, jobs = forced_plan(study, "--configfile", SIMULATED_FILE)
+    assert counts.get("simulate_corpus") == 1 and counts.get("fit_model") == 2, sorted(counts)
+    return counts, users, jobs
+
+
+def reaching_in(study, counts):
+    """rule -> the library files (relative to the checkout) its script reaches, by the walk, for
+    the rules of ``counts``."""
     found = {}
     for rule, (_, script) in rule_sources(study / "workflow" / "rules").items():
         if rule in counts and script:
             files = reached(study / "workflow/rules" / script, study / "workflow/gnome", study / "workflow/schemas")
             found[rule] = {Path(path).resolve().relative_to(study.resolve()).as_posix() for path in files}
     return found
+
+
+@pytest.fixture(scope="module")
+def reaching(study, dag):
+    """rule -> the library files its script reaches, for the rules of the finished run."""
+    return reaching_in(study, dag[0])
 
 
 def downstream(rules, users):
@@ -388,18 +358,19 @@ def test_a_finished_run_has_nothing_to_do(study):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("changed", library_files())
-def test_every_job_of_the_rules_that_reach_a_library_file_has_it_as_input(dag, reaching, changed):
+def test_every_job_of_the_rules_that_reach_a_library_file_has_it_as_input(study, dag, simulated_dag, changed):
     # One forced plan shows every job's inputs; the dry runs below prove that a changed input
     # plans its jobs, so here it is enough that the file is an input of exactly the right jobs.
-    counts, _, jobs = dag
-    readers = {rule for rule, files in reaching.items() if changed in files}
-    listed = {}
-    for rule, inputs, _, _ in jobs:
-        if changed in inputs:
-            listed[rule] = listed.get(rule, 0) + 1
-    assert set(listed) == readers, (changed, sorted(listed), sorted(readers))
-    for rule in readers:
-        assert listed[rule] == counts[rule], (changed, rule, listed[rule], counts[rule])
+    # The session's plan, then the simulated corpus's (which adds simulate_corpus).
+    for counts, _, jobs in (dag, simulated_dag):
+        readers = {rule for rule, files in reaching_in(study, counts).items() if changed in files}
+        listed = {}
+        for rule, inputs, _, _ in jobs:
+            if changed in inputs:
+                listed[rule] = listed.get(rule, 0) + 1
+        assert set(listed) == readers, (changed, sorted(listed), sorted(readers))
+        for rule in readers:
+            assert listed[rule] == counts[rule], (changed, rule, listed[rule], counts[rule])
 
 
 def changed_in_turn(study, reaching, role):
@@ -467,7 +438,8 @@ PROJECT_TARGETS = ("results/figures/availability.png", "results/explorer/plain-l
 def test_a_project_folder_outside_the_checkout_copied_to_a_sibling_plans_nothing(study, reaching, tmp_path):
     project = tmp_path / "projects" / "session"
     project.mkdir(parents=True)
-    shutil.copy2(study / "config.yaml", project / "config.yaml")
+    for name in PROJECT_FILES:
+        (shutil.copytree if (study / name).is_dir() else shutil.copy2)(study / name, project / name)
     done = snakemake(project, *PROJECT_TARGETS, checkout=study)
     assert done.returncode == 0, done.stderr[-5000:]
     # The library inputs name the checkout's files where they are, so a copy names the same.

@@ -1,6 +1,6 @@
 """A run killed outright (SIGKILL to Snakemake and its jobs) during a fit, rerun and killed
 again during a plot, then rerun as docs/interruptions.md says, gives the same bytes as the run
-that was never interrupted (the session's shared trimmed study, tests/workflow/conftest.py)
+that was never interrupted (the session's shared trimmed study, tests/conftest.py)
 and leaves no temporary file under results/. It is also the check that a second run of the
 README's command, in another folder, gives the same bytes."""
 

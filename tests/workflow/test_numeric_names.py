@@ -11,6 +11,7 @@ import pytest
 import yaml
 from named_session import STEMS, renamed_truth, simulated_takes, snakemake, study_config, write_takes
 
+from gnome.claims import CLAIM_IDS
 from gnome.files import read_table
 from gnome.frames import Frames
 
@@ -91,7 +92,7 @@ def test_the_models_metrics_claims_and_ground_truth_are_made(run):
     metrics = read_table(directory / "results/evaluation/metrics.csv")
     assert len(metrics) == len(MODELS) * N_COMPONENTS and np.isfinite(metrics["variance_explained"]).all()
     claims = read_table(directory / "results/evaluation/claims.csv")
-    assert len(claims) == 10 and claims["heldout_holds"].notna().all()
+    assert claims["claim"].tolist() == list(CLAIM_IDS) and claims["heldout_holds"].notna().all()
     # The truth file's utterances 0021, nan, NA ... matched the frames' (as 21, NaN, NaN they would not).
     truth = read_table(directory / "results/evaluation/ground_truth.csv")
     best = truth[(truth["model"] == "guided-cubic") & truth["best"]].set_index("component")

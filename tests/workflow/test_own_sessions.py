@@ -229,7 +229,10 @@ def test_the_pos_claims_are_checked_in_sample_and_held_out(pos_run):
     directory, _, _ = pos_run
     claims = pd.read_csv(directory / "results/evaluation/claims.csv", dtype=str, keep_default_na=False)
     assert {"claim", "holds", "heldout_holds"} <= set(claims.columns)
-    assert set(claims["holds"]) <= {"True", "False"} and set(claims["heldout_holds"]) <= {"True", "False"}
+    # A session of four guides has no component 6, and its guide names name no jaw or lips.
+    answers = {"True", "False", "not possible"}
+    assert set(claims["holds"]) <= answers and set(claims["heldout_holds"]) <= answers
+    assert {"True", "False"} & set(claims["holds"]) and {"True", "False"} & set(claims["heldout_holds"])
     heldout = pd.read_csv(directory / "results/evaluation/heldout.csv", dtype={"fold": str})
     # k = min(5, the 2 utterances kept): each take is held out once.
     assert len(set(heldout["fold"]) - {"pooled"}) == 2
@@ -317,7 +320,7 @@ def test_the_table_session_draws_one_midsagittal_panel(table_run):
 def test_held_out_evaluation_of_one_utterance_is_reported_as_not_possible(table_run):
     directory, (_, output) = table_run
     claims = pd.read_csv(directory / "results/evaluation/claims.csv", dtype=str, keep_default_na=False)
-    assert set(claims["holds"]) <= {"True", "False"} and len(claims) > 0
+    assert set(claims["holds"]) <= {"True", "False", "not possible"} and "True" in set(claims["holds"])
     held_out = claims[[column for column in claims.columns if column.startswith("heldout")]]
     text = " ".join(held_out.to_numpy().ravel())
     assert re.search(r"not possible", text, re.IGNORECASE), held_out.head().to_dict()

@@ -1,62 +1,23 @@
 """Every file that changes a result is an input of the rules that read it: editing the intervals
 CSV, the truth CSV, the mesh triangle file or a recording of a finished run makes `snakemake -n`
-plan exactly the rules that read that file (and, after them, what depends on their outputs)."""
+plan exactly the rules that read that file (and, after them, what depends on their outputs).
+
+The finished run is the session's copy of the checkout with a small own session run inside it
+(tests/checkout_run.py), which test_code_dependencies.py reads too; each test edits a copy."""
 
 import json
 import os
 import re
 
-import pandas as pd
 import pytest
-import yaml
-from named_session import copy_run, renamed_truth, simulated_takes, snakemake, study_config, write_takes
+from checkout_run import MESH, PIECE, STEMS, copy_run, snakemake
 
 pytestmark = pytest.mark.slow
 
-# Four complete takes, each named by the intervals CSV as one utterance: "0021-01", ... (a cut
-# elsewhere would leave gaps at the cut that cleaning cannot fill).
-STEMS = ["0021", "0022", "007", "1e3"]
-PIECE = "01"
-MESH = "# lips\nULC LMC LLC\nULC RMC LLC\n"
-
-
-def write_project(directory):
-    recordings, truth = simulated_takes()
-    takes = [u for u in recordings if "-t-" not in u][: len(STEMS)]
-    write_takes(directory, STEMS, [recordings[u] for u in takes])
-    intervals = [
-        {"recording": stem, "utterance": PIECE, "start_s": 0.0,
-         "end_s": recordings[u].coords.shape[0] / recordings[u].rate_hz}
-        for stem, u in zip(STEMS, takes)
-    ]
-    pieces = renamed_truth(truth, {u: f"{stem}-{PIECE}" for stem, u in zip(STEMS, takes)})
-    pd.DataFrame(intervals).to_csv(directory / "intervals.csv", index=False, float_format="%.6f")
-    pieces.to_csv(directory / "truth.csv", index=False, float_format="%.6f")
-    (directory / "mesh.txt").write_text(MESH)
-    config = study_config(
-        corpus={
-            "simulate": False,
-            "recordings": ["c3d/*.c3d"],
-            "segments": {"intervals": "intervals.csv"},
-            "truth": "truth.csv",
-        },
-        n_components=2,
-        models={"plain-linear": {"degree": 1, "guide_set": None}, "guided-linear": {"degree": 1, "guide_set": "paper"}},
-        claims={"components": 2, "variance_tolerance": 0.02, "relative_variance_threshold": 0.5},
-        figures={"extreme_components": 2, "mesh_triangles": "mesh.txt"},
-        validation={"scheme": "k-fold", "k": 2, "seed": 0, "bootstrap": 2},
-    )
-    (directory / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
-
 
 @pytest.fixture(scope="module")
-def finished(tmp_path_factory):
-    directory = tmp_path_factory.mktemp("inputs") / "project"
-    directory.mkdir()
-    write_project(directory)
-    done = snakemake(directory)
-    assert done.returncode == 0, done.stderr[-5000:]
-    return directory
+def finished(checkout_with_run):
+    return checkout_with_run
 
 
 def planned_jobs(directory):
@@ -92,7 +53,7 @@ def expected(finished):
     return {
         "intervals.csv": {"clean_recordings"} | check,
         "truth.csv": {"compare_ground_truth", "audit_study"},
-        "mesh.txt": {"animate_model", "build_explorer", "build_designer", "plot_extremes"},
+        "mesh.txt": {"animate_model", "build_explorer", "build_designer", "plot_extremes", "plot_inspection"},
         "c3d/0021.c3d": {"clean_recordings", "audit_study"} | check,
     }
 
@@ -154,9 +115,10 @@ def test_editing_a_file_plans_exactly_the_rules_that_read_it(finished, expected,
         # The truth reruns no figure and the mesh no fit.
         assert not {"clean_recordings", "fit_model", "evaluate_models"} & set(planned)
     if path == "mesh.txt":
-        # Every model's animations and explorer page, and Figure 3 of the guided model.
+        # Every model's animations and explorer page, and Figure 3 and the inspection sheets of
+        # the guided model (its guide set).
         assert planned.count("build_explorer") == 2 and planned.count("plot_extremes") == 1
-        assert planned.count("animate_model") == 2
+        assert planned.count("animate_model") == 2 and planned.count("plot_inspection") == 1
 
 
 def test_a_mesh_file_that_names_an_unknown_marker_stops_the_rule_naming_the_line(finished, tmp_path):

@@ -2,7 +2,7 @@
 the BLAS kernels or the CPU that numba compiles for (docs/reproducibility.md).
 
 The runs of the trimmed study share one compiled-code cache, which starts empty. The first is
-the session's shared run (tests/workflow/conftest.py) and the reference. Where its fits ran
+the session's shared run (tests/conftest.py) and the reference. Where its fits ran
 compiled code (each fit's log names its engine), a second run loads it from the cache (warm)
 and must give the same bytes; at the study's size the fits take the numpy engine, numba is not
 imported, and the cache must stay empty instead (a rerun's bytes are compared with the

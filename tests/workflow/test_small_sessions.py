@@ -15,6 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
+from gnome.claims import CLAIM_IDS
 from gnome.files import read_table
 from gnome.io import write_c3d
 from gnome.synth import BAD_MARKERS, simulate_corpus
@@ -112,8 +113,10 @@ def test_held_out_evaluation_is_reported_as_not_possible_with_the_reason(run):
     assert heldout["variance_explained"].isna().all()
     assert heldout["note"].str.startswith(NOT_POSSIBLE).all()
     claims = read_table(results / "evaluation/claims.csv")
-    assert len(claims) == 10
-    assert claims["holds"].map(type).eq(bool).all()  # in sample as always
+    assert claims["claim"].tolist() == list(CLAIM_IDS)
+    # In sample as always, except claims that need more components than the session has.
+    assert set(claims["holds"].astype(str)) <= {"True", "False", "not possible"}
+    assert (claims["holds"].astype(str) != "not possible").any()
     assert (claims["heldout_holds"] == "not possible").all()
     assert claims["heldout_numbers"].str.startswith(NOT_POSSIBLE).all()
     assert (claims["bootstrap_n_boot"] == 0).all() and claims["share_holds"].isna().all()
@@ -134,8 +137,10 @@ def test_the_run_ends_with_a_summary_of_what_it_found(run):
             f"{100 * row['variance_explained']:6.2f} % variance explained, "
             f"{row['mean_marker_error_mm']:.3f} mm mean marker error ({N_COMPONENTS} components)"
         ) in summary, model
-    in_sample = int(read_table(directory / "results/evaluation/claims.csv")["holds"].sum())
-    assert f"claims: {in_sample} of 10 hold in sample" in summary
+    holds = read_table(directory / "results/evaluation/claims.csv")["holds"].astype(str)
+    line = f"claims: {(holds == 'True').sum()} of {len(CLAIM_IDS)} hold in sample"
+    not_possible = (holds == "not possible").sum()
+    assert line + (f", {not_possible} not possible" if not_possible else "") in summary
     assert f"held out: {NOT_POSSIBLE}" in summary
     assert "report: results/report.html" in summary
     assert f"results: {(directory / 'results').resolve()}" in summary

@@ -1,6 +1,6 @@
 """Run the whole workflow with Snakemake on a reduced simulated corpus and check its numbers.
 
-Most tests read the session's shared run of the trimmed study (tests/workflow/conftest.py);
+Most tests read the session's shared run of the trimmed study (tests/conftest.py);
 that a rerun gives the same bytes is checked in test_same_bytes.py, on the same run."""
 
 import json
@@ -16,9 +16,10 @@ import pandas as pd
 import pytest
 import yaml
 from gnome.audit import markdown_text
+from gnome.claims import CLAIM_IDS
 from oracle import naive_metrics
 from samples import REDUCED_CORPUS
-from trimmed import TRIMMED, copy_run, run_trimmed
+from trimmed import SWEEP, TRIMMED, run_trimmed
 
 REPO = Path(__file__).resolve().parents[2]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -95,7 +96,7 @@ def test_metrics_equal_an_independent_implementation(run):
 def test_claims_ground_truth_and_figures_are_made(run):
     claims = pd.read_csv(run / "results/evaluation/claims.csv")
     assert {"claim", "statement", "numbers", "holds"} <= set(claims.columns)
-    assert len(claims) == 10
+    assert claims["claim"].tolist() == list(CLAIM_IDS)
     truth = pd.read_csv(run / "results/evaluation/ground_truth.csv")
     best = truth[(truth["model"] == "guided-cubic") & truth["best"]].set_index("component")
     assert best.loc[1, "articulator"] == "jaw_open"
@@ -410,15 +411,16 @@ def test_two_dimensional_midsagittal_tables_are_read_fitted_and_drawn(tmp_path):
 def test_claims_appear_in_sample_and_held_out_with_intervals(run):
     claims = pd.read_csv(run / "results/evaluation/claims.csv")
     assert {"holds", "heldout_holds", "heldout_numbers", "margin_p2_5", "margin_p97_5", "share_holds"} <= set(claims.columns)
-    assert (claims["margin_p2_5"] <= claims["margin_p97_5"]).all()
+    # Claims that need more components than the trimmed study fits have no interval.
+    possible = claims["holds"].astype(str) != "not possible"
+    assert possible.any()
+    assert (claims.loc[possible, "margin_p2_5"] <= claims.loc[possible, "margin_p97_5"]).all()
+    assert claims.loc[~possible, ["margin_p2_5", "margin_p97_5"]].isna().all().all()
     heldout = pd.read_csv(run / "results/evaluation/heldout.csv")
     pooled = heldout[heldout["fold"] == "pooled"].set_index(["model", "components"])
     metrics = pd.read_csv(run / "results/evaluation/metrics.csv").set_index(["model", "components"])
     # Frames a model never saw are reconstructed worse than those it was fitted to.
     assert (pooled["mean_marker_error_mm"] > metrics.loc[pooled.index, "mean_marker_error_mm"]).all()
-
-
-SWEEP = {"sweep": {"guide_sets": ["plain", "paper", "chin-only"], "degrees": [1, 3], "alignments": ["kabsch"]}}
 
 
 def test_the_full_sweep_is_planned_one_job_per_combination(tmp_path):
@@ -436,13 +438,10 @@ def test_the_full_sweep_is_planned_one_job_per_combination(tmp_path):
     assert int(counts["align_heads_sweep"]) == len(config["alignments"])
 
 
-def test_a_reduced_sweep_runs_and_adding_a_guide_set_runs_only_its_jobs(run, numba_cache, tmp_path):
-    # A copy of the study's folder (times preserved, so the study is not rerun).
-    run = copy_run(run, tmp_path / "sweep")
-    (run / "sweep.yaml").write_text(yaml.safe_dump({**TRIMMED, **SWEEP}))
-    done = run_trimmed(run, numba_cache, "sweep", configfile="sweep.yaml")
-    assert done.returncode == 0, done.stderr[-5000:]
-    summary = pd.read_csv(run / "results/sweep/summary.csv")
+def test_a_reduced_sweep_runs_and_adding_a_guide_set_runs_only_its_jobs(run, trimmed_sweep, numba_cache, tmp_path):
+    # The session's sweep ran in a copy of the study's folder (times preserved, so the study was not rerun).
+    sweep = trimmed_sweep
+    summary = pd.read_csv(sweep / "results/sweep/summary.csv")
     assert len(summary) == 3 * 2 * N_COMPONENTS
     assert set(summary["guide_set"]) == {"plain", "paper", "chin-only"}
     assert (summary["heldout_mean_marker_error_mm"] > summary["mean_marker_error_mm"]).all()
@@ -451,9 +450,11 @@ def test_a_reduced_sweep_runs_and_adding_a_guide_set_runs_only_its_jobs(run, num
     study = metrics[metrics["model"] == "guided-cubic"]["variance_explained"].to_numpy()
     swept = summary[(summary["guide_set"] == "paper") & (summary["degree"] == 3)]["variance_explained"].to_numpy()
     np.testing.assert_allclose(swept, study, rtol=1e-12)
+    # Planned with one more guide set (a config beside the test, so the shared folder is unchanged).
     more = {**SWEEP, "sweep": {**SWEEP["sweep"], "guide_sets": [*SWEEP["sweep"]["guide_sets"], "lips-first"]}}
-    (run / "sweep.yaml").write_text(yaml.safe_dump({**TRIMMED, **more}))
-    plan = run_trimmed(run, numba_cache, "sweep", "--dry-run", "--quiet", "rules", configfile="sweep.yaml")
+    (tmp_path / "more.yaml").write_text(yaml.safe_dump(more))
+    plan = run_trimmed(sweep, numba_cache, "sweep", "--dry-run", "--quiet", "rules", configfile=tmp_path / "more.yaml")
+    assert plan.returncode == 0, plan.stderr[-3000:]
     counts = dict(re.findall(r"^(\w+)\s+(\d+)$", plan.stdout, re.M))
     assert int(counts["evaluate_sweep_model"]) == 2  # lips-first at degrees 1 and 3
     assert "align_heads_sweep" not in counts and "fit_model" not in counts

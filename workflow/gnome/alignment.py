@@ -1,10 +1,10 @@
-"""Head alignment as the stages use it: a session's frames, the model file's record, new recordings.
+"""Head alignment as the stages use it: a session's frames, and new recordings.
 
 The geometry (rigid, similarity and affine fits, the reference shape) is
 :mod:`gnome.align`; here it is applied as the ``alignment`` section of config
-says (:func:`align_frames`), recorded in a model file so that new recordings are
-aligned the same way (:func:`alignment_from_frames`, :func:`save_study_model`),
-and applied to a new recording before a model encodes it (:func:`prepare_for_model`).
+says (:func:`align_frames`), and to a new recording before a model encodes it
+(:func:`prepare_for_model`), as the model file records it
+(:func:`gnome.specs.alignment_from_frames`).
 """
 
 from __future__ import annotations
@@ -92,43 +92,6 @@ def align_frames(
         "flagged": flagged,
         "alignment": alignment,
     }
-
-
-def alignment_from_frames(frames):
-    """The alignment block of a model file from aligned :class:`gnome.frames.Frames` (None if not aligned)."""
-    method = frames.alignment_method
-    if method is None or method == "none" or not frames.reference_markers.size:
-        return None
-    markers = frames.reference_markers.tolist()
-    weights = frames.reference_weights
-    use_weights = method == "weighted" and np.all(np.isfinite(weights))
-    return {
-        "method": method,
-        "reference_markers": markers,
-        "weights": dict(zip(markers, weights.tolist())) if use_weights else None,
-        "reference": frames.reference_shape.tolist(),
-    }
-
-
-def save_study_model(model, path, *, frames, guide_axes, name, guide_set_name, max_gap):
-    """Write a model fitted on an aligned frames file, with what encoding new recordings needs.
-
-    The file records the markers, the model id and guide set name, how new
-    recordings are brought into the model's head frame (:func:`alignment_from_frames`)
-    and the gap filling used before fitting.
-    """
-    model.save(
-        path,
-        markers=frames.markers.tolist(),
-        n_dims=frames.n_dims,
-        guide_axes=guide_axes,
-        extra={
-            "model": name,
-            "guide_set": guide_set_name,
-            "alignment": alignment_from_frames(frames),
-            "max_gap_frames": max_gap,
-        },
-    )
 
 
 def prepare_for_model(model, recording, *, max_gap=None):

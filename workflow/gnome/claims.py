@@ -34,8 +34,6 @@ from .evaluate import with_shares
 from .folds import NOT_POSSIBLE
 
 
-
-
 @dataclass(frozen=True)
 class Claim:
     """One statement of the paper, and how its margin is computed.

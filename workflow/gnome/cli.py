@@ -18,7 +18,7 @@ import pandas as pd
 import yaml
 
 from . import __version__
-from .alignment import align_frames, alignment_from_frames, prepare_for_model
+from .alignment import align_frames, prepare_for_model
 from .axes import check_axes
 from .clean import clean_session
 from .config import ConfigError, cleaning_arguments, load_config, recording_paths
@@ -28,7 +28,7 @@ from .io import detect_format, write_c3d, write_trc
 from .model import Model
 from .reading import read_session
 from .recording import Recording, RecordingError
-from .specs import fit_study_model
+from .specs import alignment_from_frames, fit_study_model
 from .starter import (
     STILL_TOLERANCE_MM,
     config_text,

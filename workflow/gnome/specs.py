@@ -3,8 +3,10 @@
 What every user of a study model needs and nothing of the stages around it: the
 four model kinds of the paper (:data:`MODEL_KINDS`), a guide set of config turned
 into the column indices of each component (:func:`resolve_guide_set`), the fit of
-one model on aligned coordinates (:func:`fit_study_model`) and the marker
-positions at a fitted model's extremes (:func:`extreme_positions`).  Imports only
+one model on aligned coordinates (:func:`fit_study_model`), the marker
+positions at a fitted model's extremes (:func:`extreme_positions`), and the model
+file of a study model with the head alignment new recordings need
+(:func:`save_study_model`, :func:`alignment_from_frames`).  Imports only
 :mod:`gnome.model`.
 """
 
@@ -136,3 +138,40 @@ def extreme_positions(model, n_markers, *, components, n_dims=3):
             (model.component_names_[k], low.reshape(n_markers, n_dims), high.reshape(n_markers, n_dims))
         )
     return neutral, extremes
+
+
+def alignment_from_frames(frames):
+    """The alignment block of a model file from aligned :class:`gnome.frames.Frames` (None if not aligned)."""
+    method = frames.alignment_method
+    if method is None or method == "none" or not frames.reference_markers.size:
+        return None
+    markers = frames.reference_markers.tolist()
+    weights = frames.reference_weights
+    use_weights = method == "weighted" and np.all(np.isfinite(weights))
+    return {
+        "method": method,
+        "reference_markers": markers,
+        "weights": dict(zip(markers, weights.tolist())) if use_weights else None,
+        "reference": frames.reference_shape.tolist(),
+    }
+
+
+def save_study_model(model, path, *, frames, guide_axes, name, guide_set_name, max_gap):
+    """Write a model fitted on an aligned frames file, with what encoding new recordings needs.
+
+    The file records the markers, the model id and guide set name, how new
+    recordings are brought into the model's head frame (:func:`alignment_from_frames`)
+    and the gap filling used before fitting.
+    """
+    model.save(
+        path,
+        markers=frames.markers.tolist(),
+        n_dims=frames.n_dims,
+        guide_axes=guide_axes,
+        extra={
+            "model": name,
+            "guide_set": guide_set_name,
+            "alignment": alignment_from_frames(frames),
+            "max_gap_frames": max_gap,
+        },
+    )

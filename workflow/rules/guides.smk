@@ -1,5 +1,9 @@
 # Guides that choose themselves: an automatic order of candidate marker groups,
-# and markers suggested by the data.
+# and markers suggested by the data; the sheets of each step of a guided model.
+
+
+localrules:
+    plot_inspection,
 
 
 rule order_guides:

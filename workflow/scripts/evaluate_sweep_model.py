@@ -7,10 +7,10 @@ Out: output.model (model file), output.metrics (CSV: per number of components, t
 in-sample measures and the pooled held-out ones, heldout_*).
 """
 
-from gnome.alignment import save_study_model
 from gnome.files import log_to, write_csv
 from gnome.folds import make_folds
 from gnome.frames import Frames
+from gnome.specs import save_study_model
 from gnome.validation import evaluate_combination
 
 log = log_to(snakemake.log[0])

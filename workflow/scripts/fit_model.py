@@ -7,11 +7,10 @@ model) and its name, params.n_components, params.max_gap (gap filling, recorded 
 Out: output.model (JSON model file, format gnome-model version 1).
 """
 
-from gnome.alignment import save_study_model
 from gnome.files import log_to, read_table
 from gnome.frames import Frames
 from gnome.selection import require_kept
-from gnome.specs import fit_study_model
+from gnome.specs import fit_study_model, save_study_model
 
 log = log_to(snakemake.log[0])
 frames = Frames.load(snakemake.input.frames)

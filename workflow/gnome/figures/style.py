@@ -9,8 +9,10 @@ PNG and SVG, atomically and byte-reproducibly.
 
 from __future__ import annotations
 
+import io
 import itertools
 import os
+import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -110,12 +112,31 @@ def model_label(model: str) -> str:
     return MODEL_LABELS.get(model, model)
 
 
+#: A clip path's id as matplotlib's SVG backend writes it: ``p`` and ten hex digits of a hash.
+_SVG_CLIP_ID = re.compile(rb'(?<=id=")p[0-9a-f]{10}(?=")|(?<=url\(#)p[0-9a-f]{10}(?=\))')
+
+
+def _numbered_clip_ids(svg: bytes) -> bytes:
+    """``svg`` with each clip path's id replaced by its number in order of first use.
+
+    matplotlib hashes a clip rectangle's corners at full precision, and the constrained layout
+    can place an axes differently in the last bit from one process to the next (it walks sets
+    of artists, whose order follows memory addresses); the rectangle written is the same to
+    every printed digit, so the id, not the drawing, is what differed.
+    """
+    numbers: dict[bytes, bytes] = {}
+    return _SVG_CLIP_ID.sub(lambda match: numbers.setdefault(match.group(0), b"clip%d" % (len(numbers) + 1)), svg)
+
+
 def _write_atomically(figure: Figure, path: Path, **savefig_kwargs) -> None:
     """Render ``figure`` to a temporary file next to ``path``, then rename it onto ``path``
     (:func:`gnome.files.atomic_path`, whose leftovers after a kill are removed on the rerun)."""
     with atomic_path(path) as temporary:
         with open(temporary, "wb") as stream:
-            figure.savefig(stream, **savefig_kwargs)
+            buffer = io.BytesIO()
+            figure.savefig(buffer, **savefig_kwargs)
+            data = buffer.getvalue()
+            stream.write(_numbered_clip_ids(data) if savefig_kwargs.get("format") == "svg" else data)
             stream.flush()
             os.fsync(stream.fileno())
 
@@ -129,8 +150,8 @@ def save_figure(figure: Figure, png_path: str | os.PathLike, svg_path: str | os.
 
     Neither file carries a date or the matplotlib version (PNG metadata ``Software`` and SVG
     metadata ``Creator`` and ``Date`` are left out), and SVG ids are derived from the fixed salt
-    :data:`SVG_HASH_SALT` (rcParam ``svg.hashsalt``) with no ``svg.id``, so the same figure gives
-    byte-identical SVG files in every run and process.
+    :data:`SVG_HASH_SALT` (rcParam ``svg.hashsalt``) with no ``svg.id``, and clip paths are numbered
+    in order of use, so the same figure gives byte-identical SVG files in every run and process.
 
     Parameters
     ----------
