@@ -256,19 +256,22 @@ def test_the_walk_finds_every_module_the_scripts_load():
 
 # ------------------------------------------------------------------ a small finished run
 def parse_plan(text):
-    """A dry run's jobs, as Snakemake prints them: (rule, inputs, outputs, reason) for each."""
+    """A dry run's jobs, as Snakemake prints them: (rule, inputs, outputs, reason) for each.
+
+    A job's log files count among its outputs: another rule may read one (render_audit reads
+    the notebook that audit_study executed, which Snakemake keeps as that job's log)."""
     jobs = []
     for block in re.split(r"^(?:local)?(?:rule|checkpoint) ", text, flags=re.M)[1:]:
         rule = block.split(":", 1)[0].strip()
         fields = {}
-        for field in ("input", "output", "reason"):
+        for field in ("input", "output", "log", "reason"):
             found = re.search(rf"^\s+{field}: (.*)$", block, re.M)
             fields[field] = found.group(1) if found else ""
         jobs.append(
             (
                 rule,
                 [name.strip() for name in fields["input"].split(",") if name.strip()],
-                [name.strip() for name in fields["output"].split(",") if name.strip()],
+                [name.strip() for name in f"{fields['output']},{fields['log']}".split(",") if name.strip()],
                 fields["reason"],
             )
         )
