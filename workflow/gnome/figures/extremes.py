@@ -15,7 +15,7 @@ from matplotlib.lines import Line2D
 from ..mesh import as_points, as_triangles, head_origin
 from .panels import PLANAR_MIN_WIDTH, face_views, label_placements, padded_range, planar_panel_height, view_segments
 
-__all__ = ["plot_extremes", "row_title"]
+__all__ = ["frame_face_axes", "plot_extremes", "row_title"]
 
 # The extremes are wide and light, the neutral face thin and dark on top of them, so all three
 # stay visible where a component moves a marker only a little.
@@ -33,6 +33,20 @@ _PANEL_HEIGHT = 2.3
 _MIN_PANEL_WIDTH = 1.7
 #: Inches of a row beside its panel: row title, view title, tick labels and axis label.
 _ROW_DECORATION = 1.0
+
+
+def frame_face_axes(axes, view, limits, title, axis_labels) -> None:
+    """Limits, equal aspect, faint grid, title and axis labels of a panel that draws a face in
+    ``view`` (the two coordinate indices it shows); shared by Figure 3 and the inspection sheets."""
+    horizontal, vertical = view
+    axes.set_xlim(*limits[horizontal])
+    axes.set_ylim(*limits[vertical])
+    axes.set_aspect("equal", adjustable="box")
+    axes.tick_params(labelsize=7)
+    axes.grid(True, color="#EEEEEE", linewidth=0.5, zorder=0)
+    axes.set_title(title, fontsize=8, color="#444444")
+    axes.set_xlabel(axis_labels[horizontal], fontsize=8)
+    axes.set_ylabel(axis_labels[vertical], fontsize=8)
 
 
 def row_title(number: int, name: str) -> str:
@@ -158,15 +172,7 @@ def plot_extremes(neutral, extremes, triangles, *, title: str, markers: Sequence
         for column, (view, view_title, edges, shown) in enumerate(views):
             axes = subfigure.add_subplot(grid[0, column])
             _draw_panel(axes, view, edges, shown, centred, low, high, markers if labels else None, points_per_mm)
-            horizontal, vertical = view
-            axes.set_xlim(*limits[horizontal])
-            axes.set_ylim(*limits[vertical])
-            axes.set_aspect("equal", adjustable="box")
-            axes.tick_params(labelsize=7)
-            axes.grid(True, color="#EEEEEE", linewidth=0.5, zorder=0)
-            axes.set_title(view_title, fontsize=8, color="#444444")
-            axes.set_xlabel(axis_labels[horizontal], fontsize=8)
-            axes.set_ylabel(axis_labels[vertical], fontsize=8)
+            frame_face_axes(axes, view, limits, view_title, axis_labels)
         subfigure.suptitle(name, fontsize=10, fontweight="bold")
     handles = [
         Line2D([], [], color=_MIN_SCORE_COLOR, linewidth=_EXTREME_WIDTH, marker="o", markersize=3.5,

@@ -21,6 +21,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from ..mesh import as_points, as_triangles, head_origin
+from .extremes import frame_face_axes
 from .panels import face_views, padded_range, planar_panel_height, view_segments
 from .variance import significant
 
@@ -165,15 +166,7 @@ def plot_inspection_step(neutral, low, high, shares: pd.DataFrame, triangles, *,
     for column, (view, view_title, edges, shown) in enumerate(views):
         axes = face.add_subplot(grid[0, column])
         _draw_face(axes, view, edges, shown, centred, low, high)
-        horizontal, vertical = view
-        axes.set_xlim(*limits[horizontal])
-        axes.set_ylim(*limits[vertical])
-        axes.set_aspect("equal", adjustable="box")
-        axes.tick_params(labelsize=7)
-        axes.grid(True, color="#EEEEEE", linewidth=0.5, zorder=0)
-        axes.set_title(view_title, fontsize=8, color="#444444")
-        axes.set_xlabel(axis_labels[horizontal], fontsize=8)
-        axes.set_ylabel(axis_labels[vertical], fontsize=8)
+        frame_face_axes(axes, view, limits, view_title, axis_labels)
     # Titles and the legend's title wrapped to the width they have, so they stay on the canvas.
     characters = max(int(face_width * 72 / (0.6 * 9)) - 4, 24)
     face.suptitle(
